@@ -3,6 +3,7 @@
 # cleanly on Ctrl-C or when one of them dies (saying which).
 #
 #   deploy/launch.sh [--bin DIR] [--config-dir DIR] [--seconds N] [--log-dir DIR]
+#                    [--services "exo_sim exo_can_io ..."]   (default: all six, in this order)
 #
 # The real-time chain, in start order: exo_sim, exo_can_io, exo_gait_phase, exo_trajectory,
 # exo_impedance, then exo_learner. A service whose executable is not built yet is reported as
@@ -12,6 +13,7 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BIN="$ROOT/build/bin"
 CONFIG_DIR="${EXO_CONFIG_DIR:-$ROOT/deploy/config}"
 SECONDS_TO_RUN="${EXO_RUN_SECONDS:-0}"
+ONLY=()
 LOG_DIR="${EXO_LOG_DIR:-/tmp/exo_logs}"
 while (($#)); do
   case "$1" in
@@ -19,12 +21,19 @@ while (($#)); do
     --config-dir) CONFIG_DIR=$2; shift 2 ;;
     --seconds) SECONDS_TO_RUN=$2; shift 2 ;;
     --log-dir) LOG_DIR=$2; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    --services) read -r -a ONLY <<<"$2"; shift 2 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "launch.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
 
 SERVICES=(exo_sim exo_can_io exo_gait_phase exo_trajectory exo_impedance exo_learner)
+if ((${#ONLY[@]})); then
+  for s in "${ONLY[@]}"; do
+    [[ " ${SERVICES[*]} " == *" $s "* ]] || { echo "launch.sh: unknown service $s" >&2; exit 2; }
+  done
+  SERVICES=("${ONLY[@]}")
+fi
 mkdir -p "$LOG_DIR"
 fastdds shm clean >/dev/null 2>&1 || true
 

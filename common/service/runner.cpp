@@ -55,8 +55,9 @@ std::string help_text(const ServiceInfo& info) {
   }
   o << "\nConfiguration sections common to every service:\n"
     << "  log:    level (info), format (text | json), file (\"\": stderr only)\n"
-    << "  rt:     fifo_priority (0 = SCHED_OTHER, 1..98), io_fifo_priority (0; below\n"
-    << "          fifo_priority), cpu_affinity ([] = any), lock_memory (false),\n"
+    << "  rt:     fifo_priority (0 = SCHED_OTHER, 1..98) of the real-time thread,\n"
+    << "          io_fifo_priority (0; below fifo_priority) of the publisher thread and of\n"
+    << "          Fast DDS's own threads, cpu_affinity ([] = any), lock_memory (false),\n"
     << "          prefault_stack_kib (64); each falls back with one warning if refused\n"
     << "  dds:    domain_id (0), participant_name (the service name), transport (shm | udp |\n"
     << "          both | profile; shm), profile_file, profile_name, shm_segment_kib (2048),\n"
@@ -250,6 +251,28 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
   int exit_code = kExitOk;
   bool configured = false;
 
+  // Fast DDS's own threads (shared-memory and UDP receive, events) are created with the
+  // participant and its endpoints and inherit this thread's policy. Each real-time hop passes
+  // through one of them (the listener that feeds an RtReader), so under load a SCHED_OTHER
+  // receive thread, not the loop, is what makes the chain late. With io_fifo_priority set they
+  // run SCHED_FIFO at that priority (below the loop's); the main thread drops back to
+  // SCHED_OTHER before the status and publisher threads start (the publisher sets its own).
+  bool dds_threads_fifo = false;
+  if (common.rt.io_fifo_priority > 0) {
+    sched_param p{};
+    p.sched_priority = common.rt.io_fifo_priority;
+    dds_threads_fifo = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
+    if (!dds_threads_fifo) {
+      logger->warn("event=rt_fallback reason=\"SCHED_FIFO refused for the DDS threads\"");
+    }
+  }
+  auto drop_to_normal_scheduling = [&] {
+    if (!dds_threads_fifo) return;
+    sched_param p{};
+    p.sched_priority = 0;
+    (void)pthread_setschedparam(pthread_self(), SCHED_OTHER, &p);
+  };
+
   try {
     participant = std::make_unique<dds::Participant>(common.dds);
     logger->info("event=starting version={} config={} {}", EXO_VERSION,
@@ -269,12 +292,14 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
     configured = true;
     board.set_state(State::kConfigured);
     status = std::make_unique<StatusPublisher>(*participant, board, info.name);
+    drop_to_normal_scheduling();
     publisher.start(common.rt.io_fifo_priority);
     if (common.rt.io_fifo_priority > 0 && !publisher.fifo_applied()) {
       logger->warn("event=rt_fallback reason=\"SCHED_FIFO refused for the publisher thread\"");
     }
     service.activate();
   } catch (const config::ConfigError& e) {
+    drop_to_normal_scheduling();
     // A value that is only found wrong when used (a file named in the config, say).
     std::fprintf(stderr, "%s\n", e.what());
     logger->error("event=config_error {}", e.what());
@@ -282,6 +307,7 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
     if (configured) service.shutdown();
     return kExitBadConfig;
   } catch (const std::exception& e) {
+    drop_to_normal_scheduling();
     logger->error("event=start_failed reason=\"{}\"", e.what());
     publisher.stop();
     if (configured) service.shutdown();
@@ -317,9 +343,9 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
 
   const LoopSpec spec = service.loop_spec();
   board.set_state(State::kActive);
-  logger->info("event=active loop={} period_us={} fifo={} locked={}",
+  logger->info("event=active loop={} period_us={} fifo={} dds_threads_fifo={} locked={}",
                spec.kind == LoopSpec::Kind::kPeriodic ? "periodic" : "event", spec.period_ns / 1000,
-               rt_report.fifo_applied, rt_report.memory_locked);
+               rt_report.fifo_applied, dds_threads_fifo, rt_report.memory_locked);
 
   rt::LoopStats stats(spec.kind == LoopSpec::Kind::kPeriodic ? spec.period_ns : 0, spec.budget_ns);
   std::int64_t last_publish = rt::now_ns();

@@ -200,6 +200,7 @@ GaitGenerator::GaitGenerator(const GaitProfile& profile, int harmonics, std::uin
 
 void GaitGenerator::reset(std::uint64_t seed) noexcept {
   rng_.reseed(seed);
+  cadence_factor_ = 1.0;
   master_ = 0.0;
   strikes_ = {1, 0};  // t = 0 is the right leg's heel strike
   for (std::size_t l = 0; l < kLegs; ++l) {
@@ -217,7 +218,13 @@ double GaitGenerator::draw_amplitude() noexcept {
 
 void GaitGenerator::draw_period() noexcept {
   const double g = std::clamp(rng_.gaussian(), -3.0, 3.0);
-  period_s_ = mean_period_s_ * (1.0 + period_std_frac_ * g);
+  period_s_ = mean_period_s() * (1.0 + period_std_frac_ * g);
+}
+
+bool GaitGenerator::set_cadence_factor(double factor) noexcept {
+  if (!std::isfinite(factor) || factor < 0.25 || factor > 4.0) return false;
+  cadence_factor_ = factor;
+  return true;
 }
 
 double GaitGenerator::leg_cycle_fraction(Leg leg) const noexcept {

@@ -131,6 +131,15 @@ class GaitGenerator {
   std::uint64_t heel_strikes(Leg leg) const noexcept { return strikes_[idx(leg)]; }
   /// Current cycle period [s] (changes step to step).
   double period_s() const noexcept { return period_s_; }
+  /// Changes the cadence: from the next heel strike of either leg on, periods are drawn around
+  /// the profile's mean period divided by `factor` (1.2: 20 % more steps per minute). The
+  /// current step keeps its period, so the gait clock and the intended motion stay continuous.
+  /// A factor that is not finite or not in [0.25, 4] is ignored (returns false). reset() goes
+  /// back to factor 1. Real-time safe.
+  [[nodiscard]] bool set_cadence_factor(double factor) noexcept;
+  double cadence_factor() const noexcept { return cadence_factor_; }
+  /// Mean period the next steps are drawn around: profile period / cadence factor [s].
+  double mean_period_s() const noexcept { return mean_period_s_ / cadence_factor_; }
   bool hip_locked() const noexcept { return hip_locked_; }
   bool has_contacts() const noexcept { return has_contacts_; }
   /// Whether a leg follows the profile (else it holds the rest pose).
@@ -163,6 +172,7 @@ class GaitGenerator {
 
   Rng rng_;
   double period_s_ = 1.0;
+  double cadence_factor_ = 1.0;
   double master_ = 0.0;  // right leg's fraction of its cycle since its heel strike, in [0, 1)
   std::array<double, kLegs> amp_from_{};
   std::array<double, kLegs> amp_to_{};

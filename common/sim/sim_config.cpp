@@ -1,5 +1,6 @@
 #include "sim/sim_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -31,6 +32,21 @@ std::string resolve_relative_to(const std::string& config_file, const std::strin
 }
 
 }  // namespace
+
+std::vector<CadenceChange> CadenceChange::list_from_config(const config::Node& parent,
+                                                           const std::string& key) {
+  std::vector<CadenceChange> out;
+  if (!parent.has(key)) return out;
+  for (const config::Node& n : parent.children(key, 0, 64)) {
+    CadenceChange c;
+    c.at_s = n.get_in("at_s", 0.0, 1e6);
+    c.factor = n.get_in("factor", 0.25, 4.0);
+    out.push_back(c);
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const CadenceChange& a, const CadenceChange& b) { return a.at_s < b.at_s; });
+  return out;
+}
 
 SimConfig SimConfig::from_config(const config::Node& node) {
   SimConfig c;
@@ -145,6 +161,7 @@ SimConfig SimConfig::from_config(const config::Node& node) {
   c.profile_path = resolve_relative_to(node.file(), gait.get<std::string>("profile"));
   c.profile = GaitProfile::load(c.profile_path);
   c.harmonics = gait.get_or_in("harmonics", c.harmonics, 1, FourierCurve::kMaxHarmonics);
+  c.cadence_changes = CadenceChange::list_from_config(gait, "cadence_changes");
   if (2 * static_cast<std::size_t>(c.harmonics) >= c.profile.knee_deg.size()) {
     gait.fail("harmonics", std::to_string(c.harmonics) + " harmonics need more than " +
                                std::to_string(2 * c.harmonics) + " samples; the profile has " +
@@ -172,6 +189,13 @@ void SimConfig::validate() const {
     bad("shank cuff lies beyond the shank");
   }
   if (drive.time_constant_s < 0.0) bad("drive.time_constant_s must be >= 0");
+  for (std::size_t i = 0; i < cadence_changes.size(); ++i) {
+    const CadenceChange& c = cadence_changes[i];
+    const std::string at = "cadence_changes[" + std::to_string(i) + "]";
+    if (!(c.at_s >= 0.0) || !std::isfinite(c.at_s)) bad(at + ".at_s must be finite and >= 0");
+    if (!(c.factor >= 0.25 && c.factor <= 4.0)) bad(at + ".factor must lie in [0.25, 4]");
+    if (i > 0 && c.at_s < cadence_changes[i - 1].at_s) bad(at + " is not sorted by at_s");
+  }
 }
 
 }  // namespace exo::sim

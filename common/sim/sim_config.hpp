@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "config/config.hpp"
 #include "control/leg_model.hpp"
@@ -82,6 +83,20 @@ struct SensorParams {
   double switch_toggle_probability = 0.3;
 };
 
+/// A step change of the pilot's cadence (steps per minute) at a given simulator time: from the
+/// first heel strike of either leg at or after `at_s` on, the gait periods are drawn around the
+/// profile's period divided by `factor` (GaitGenerator::set_cadence_factor). Factors do not
+/// compound: each entry sets the factor relative to the profile's own cadence.
+struct CadenceChange {
+  double at_s = 0.0;    ///< simulator time of the change [s], >= 0
+  double factor = 1.0;  ///< cadence / profile cadence, in [0.25, 4]
+
+  /// Reads `key: [{at_s, factor}, ...]` below `parent` (at most 64 entries; empty when the key is
+  /// absent), sorted by time. Throws config::ConfigError naming the key.
+  static std::vector<CadenceChange> list_from_config(const config::Node& parent,
+                                                     const std::string& key);
+};
+
 struct SimConfig {
   /// Physics rate: step(dt) integrates in sub-steps of at most 1/rate_hz [Hz], >= 5 kHz.
   double rate_hz = 5000.0;
@@ -104,6 +119,9 @@ struct SimConfig {
   GaitProfile profile;
   /// Harmonics of the Fourier fit of the profile.
   int harmonics = 8;
+  /// Cadence changes during the run (`gait.cadence_changes`), sorted by time; empty: the
+  /// profile's cadence throughout.
+  std::vector<CadenceChange> cadence_changes;
   std::uint64_t seed = 1;
 
   /// Reads every key of deploy/config/sim_physics.yaml (all optional except gait.profile).

@@ -72,6 +72,10 @@ void Simulator::reset(std::uint64_t seed) noexcept {
   }
   switch_out_ = switch_true_;
   chatter_until_s_.fill(-std::numeric_limits<double>::infinity());
+  heel_miss_pending_.fill(false);
+  heel_masked_.fill(false);
+  hidden_strikes_.fill(0);
+  next_cadence_change_ = 0;
   update_outputs();
 }
 
@@ -107,6 +111,11 @@ bool Simulator::set_sensor_valid(SensorKind kind, std::size_t index, bool valid)
       return set(v.inclinometer);
   }
   return false;
+}
+
+void Simulator::miss_next_heel_strike(Leg leg) noexcept {
+  const auto l = static_cast<std::size_t>(leg);
+  if (l < kLegs) heel_miss_pending_[l] = true;
 }
 
 void Simulator::set_state(const JointVector& exo_q, const JointVector& exo_qd,
@@ -239,6 +248,14 @@ void Simulator::substep(double h) noexcept {
     }
   }
 
+  // A change due by now applies before the gait clock moves, so the first heel strike at or
+  // after `at_s` already draws its period from the new cadence.
+  const std::vector<CadenceChange>& changes = config_.cadence_changes;
+  while (next_cadence_change_ < changes.size() &&
+         truth_.time_s + h >= changes[next_cadence_change_].at_s) {
+    (void)gait_.set_cadence_factor(changes[next_cadence_change_].factor);
+    ++next_cadence_change_;
+  }
   gait_.advance(h);
   truth_.time_s += h;
   ++truth_.step;
@@ -258,8 +275,22 @@ void Simulator::update_switches(double dt_s) noexcept {
       if (now[k] != switch_true_[s]) {
         switch_true_[s] = now[k];
         chatter_until_s_[s] = t + window;
+        if (k == 0) {
+          // Missed heel strike: the switch does not close for this stance, and does not bounce
+          // when the heel lifts (it never closed).
+          if (now[k] && heel_miss_pending_[l]) {
+            heel_miss_pending_[l] = false;
+            heel_masked_[l] = true;
+            ++hidden_strikes_[l];
+          } else if (!now[k] && heel_masked_[l]) {
+            heel_masked_[l] = false;
+            chatter_until_s_[s] = -std::numeric_limits<double>::infinity();
+          }
+        }
       }
-      if (t < chatter_until_s_[s] - 0.5 * dt_s) {
+      if (k == 0 && heel_masked_[l]) {
+        switch_out_[s] = false;
+      } else if (t < chatter_until_s_[s] - 0.5 * dt_s) {
         // A bouncing contact: the output flips at random while the window lasts.
         if (switch_rng_.uniform() < p) switch_out_[s] = !switch_out_[s];
       } else {

@@ -21,6 +21,8 @@
 ///    towards the intended motion plus feed-forward, saturated.
 ///  - Drives: command -> saturation -> first-order lag -> tau_drive; a disabled drive gives 0.
 ///  - Seated profiles lock the hip of both bodies (qdd_hip = 0, the knee solved alone).
+///  - Cadence changes (SimConfig::cadence_changes) are applied when the simulator time passes
+///    their `at_s`; the gait generator uses the new cadence from the next heel strike on.
 ///  - RK4 (default) or semi-implicit Euler at the configured rate; the drive torque, intended
 ///    motion and feed-forward are held over one sub-step.
 ///
@@ -127,6 +129,16 @@ class Simulator {
   /// Fault injection: a sensor drops out (false) or comes back (true). Returns false for an
   /// index out of range. Real-time safe.
   [[nodiscard]] bool set_sensor_valid(SensorKind kind, std::size_t index, bool valid) noexcept;
+  /// Fault injection: the heel switch of `leg` misses its next heel strike. From the next time
+  /// that heel truly touches down until it lifts again (one stance) the switch output stays
+  /// open, with no chatter; the truth (`GroundTruth::heel_contact`) still shows the contact, and
+  /// the toe switch works. Takes effect once; calling it again before that stance changes
+  /// nothing. reset() clears a pending miss. Real-time safe.
+  void miss_next_heel_strike(Leg leg) noexcept;
+  /// Heel strikes the heel switches have hidden so far (per leg, since reset()).
+  std::uint64_t hidden_heel_strikes(Leg leg) const noexcept {
+    return hidden_strikes_[static_cast<std::size_t>(leg)];
+  }
 
   /// Integrates over dt_s [s] in sub-steps of at most 1/rate_hz, then updates the sensors and
   /// the truth. dt_s <= 0 or non-finite does nothing. Real-time safe.
@@ -190,6 +202,13 @@ class Simulator {
   std::array<bool, 2 * kLegs> switch_true_{};
   std::array<bool, 2 * kLegs> switch_out_{};
   std::array<double, 2 * kLegs> chatter_until_s_{};
+  // Missed heel strike (fault injection): pending until the next true heel strike, then the
+  // heel output is held open (masked) until the true heel-off.
+  std::array<bool, kLegs> heel_miss_pending_{};
+  std::array<bool, kLegs> heel_masked_{};
+  std::array<std::uint64_t, kLegs> hidden_strikes_{};
+  // Next entry of config_.cadence_changes to apply.
+  std::size_t next_cadence_change_ = 0;
 
   SensorOutputs sensors_;
   GroundTruth truth_;

@@ -1,6 +1,9 @@
 # exo_gait_phase (exo::gait_phase::GaitPhaseConfig::from_config): the defaults built into the
 # code, so this file documents them. Every key is optional. Phase estimator: Eq. 12-15 and 19,
 # common/gait/phase_estimator.hpp; intent model: Eq. 6-11, common/learning/spgp/.
+log: {level: info}
+rt: {fifo_priority: 72, io_fifo_priority: 62, lock_memory: true}   # between can_io and trajectory
+dds: {transport: shm}
 
 gait_phase:
   coupling:                    # Eq. 12-13: same leg in phase, the two legs in anti-phase

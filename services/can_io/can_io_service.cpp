@@ -111,6 +111,7 @@ void CanIoService::configure(service::Context& ctx) {
 
   frame_writer_ = std::make_unique<dds::RtWriter<exo::SensorFramePubSubType>>(
       *ctx.participant, dds::topics::kSensorFrame, dds::TopicClass::kRealTime, *ctx.publisher);
+  command_latency_ = std::make_unique<rt::LatencyHistogram>();
   command_reader_ = std::make_unique<dds::RtReader<exo::JointCommandPubSubType>>(
       *ctx.participant, dds::topics::kJointCommand, dds::TopicClass::kRealTime, ctx.wakeup);
   status_->watch(frame_writer_->counters());
@@ -196,6 +197,7 @@ std::int64_t CanIoService::update(std::int64_t now_ns) noexcept {
   }
   // The newest JointCommand; older ones queued behind it are superseded.
   while (command_reader_->take(command_)) {
+    command_latency_->record(command_reader_->last_info().received_ns - command_.source_stamp_ns());
     newest_.seq = command_.seq();
     for (std::size_t j = 0; j < kJoints; ++j) {
       newest_.torque_nm[static_cast<int>(j)] = command_.torque_nm()[j];
@@ -306,6 +308,16 @@ void CanIoService::report() {
 }
 
 void CanIoService::shutdown() noexcept {
+  if (command_latency_ && command_latency_->count() > 0 && logger_) {
+    // The real-time thread has stopped: the histogram is ours to read.
+    const rt::LatencyHistogram& h = *command_latency_;
+    logger_->info(
+        "event=command_latency count={} p50_us={:.1f} p99_us={:.1f} p999_us={:.1f} max_us={:.1f} "
+        "what=\"SensorFrame source stamp (SYNC) to JointCommand arrival in exo_can_io\"",
+        h.count(), static_cast<double>(h.quantile_ns(0.5)) / 1e3,
+        static_cast<double>(h.quantile_ns(0.99)) / 1e3,
+        static_cast<double>(h.quantile_ns(0.999)) / 1e3, static_cast<double>(h.max_ns()) / 1e3);
+  }
   if (master_) {
     // Leave the drives without torque: a zero-torque RPDO + SYNC, then disable operation.
     master_->set_drive_goal(can::Cia402Goal::kSwitchedOn);

@@ -15,6 +15,7 @@
 #include "io/bus_set.hpp"
 #include "io/can_master.hpp"
 #include "io/safety_gate.hpp"
+#include "rt/latency_histogram.hpp"
 #include "service/service.hpp"
 
 namespace exo::can_io {
@@ -71,6 +72,9 @@ class CanIoService final : public service::Service {
 
   exo::SensorFrame frame_;
   exo::JointCommand command_;
+  // End-to-end latency of the loop: SensorFrame source stamp (the SYNC) to the arrival of the
+  // JointCommand of that seq in this process. Real-time thread only; logged at shutdown.
+  std::unique_ptr<rt::LatencyHistogram> command_latency_;
   io::GateCommand newest_;
   bool have_command_ = false;
   bool started_ = false;

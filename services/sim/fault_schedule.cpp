@@ -21,6 +21,8 @@ const char* to_string(FaultKind k) {
       return "cuffs_detached";
     case FaultKind::kCuffsAttached:
       return "cuffs_attached";
+    case FaultKind::kMissedHeelStrike:
+      return "missed_heel_strike";
   }
   return "?";
 }
@@ -34,7 +36,8 @@ const std::initializer_list<config::EnumName<FaultKind>> kKinds = {
     {"sensor_dropout", FaultKind::kSensorDropout},
     {"sensor_restore", FaultKind::kSensorRestore},
     {"cuffs_detached", FaultKind::kCuffsDetached},
-    {"cuffs_attached", FaultKind::kCuffsAttached}};
+    {"cuffs_attached", FaultKind::kCuffsAttached},
+    {"missed_heel_strike", FaultKind::kMissedHeelStrike}};
 
 const std::initializer_list<config::EnumName<sim::SensorKind>> kSensors = {
     {"encoder", sim::SensorKind::kEncoder},      {"torque", sim::SensorKind::kTorque},
@@ -43,6 +46,9 @@ const std::initializer_list<config::EnumName<sim::SensorKind>> kSensors = {
 
 const std::initializer_list<config::EnumName<std::size_t>> kJointNamesEnum = {
     {"right_hip", 0}, {"right_knee", 1}, {"left_hip", 2}, {"left_knee", 3}};
+
+const std::initializer_list<config::EnumName<Leg>> kLegNamesEnum = {{"right", Leg::kRight},
+                                                                    {"left", Leg::kLeft}};
 
 FaultEvent one(const config::Node& n) {
   FaultEvent f;
@@ -64,6 +70,9 @@ FaultEvent one(const config::Node& n) {
     case FaultKind::kSensorRestore:
       f.sensor = n.get_enum("sensor", kSensors);
       f.index = static_cast<std::size_t>(n.get_in("index", 0, 3));
+      break;
+    case FaultKind::kMissedHeelStrike:
+      f.leg = n.get_enum("leg", kLegNamesEnum);
       break;
     case FaultKind::kCuffsDetached:
     case FaultKind::kCuffsAttached:

@@ -7,6 +7,8 @@
 ///   sensor_dropout  sensor=S index=I its TPDOs stop (S: encoder, torque, cuff_force,
 ///   sensor_restore  sensor=S index=I   heel_switch, toe_switch, inclinometer)
 ///   cuffs_detached / cuffs_attached   the straps come loose / are fastened again
+///   missed_heel_strike leg=L         the heel switch of leg L (right, left) stays open through
+///                                    that foot's next stance: one heel strike is not seen
 /// Parsing is not real-time safe; the schedule is a sorted vector read by index.
 
 #include <cstdint>
@@ -26,6 +28,7 @@ enum class FaultKind : std::uint8_t {
   kSensorRestore,
   kCuffsDetached,
   kCuffsAttached,
+  kMissedHeelStrike,
 };
 const char* to_string(FaultKind k);
 
@@ -36,6 +39,7 @@ struct FaultEvent {
   std::size_t joint = 0;
   sim::SensorKind sensor = sim::SensorKind::kCuffForce;
   std::size_t index = 0;
+  Leg leg = Leg::kRight;
   std::uint16_t code = 0x2310;  // CiA 301: continuous over-current (device output side)
 };
 

@@ -20,10 +20,14 @@ int main(int argc, char** argv) {
       "    frame_map: FILE        the same frame map exo_can_io uses (default: repository's)\n"
       "    buses: {<bus>: {backend: virtual, virtual: {name, loss_probability, delay_us, ...}}}\n"
       "    ground_truth_csv: FILE (\"\": off), ground_truth_rate_hz: 1000\n"
+      "    cadence_changes: [{at_s, factor}]  the pilot's cadence times factor from the first\n"
+      "            heel strike at or after at_s (simulator time); replaces the physics file's\n"
+      "            gait.cadence_changes\n"
       "    faults: [{at_s, kind, ...}]  kinds: heartbeat_stop {node}, drive_fault {joint, code},\n"
       "            emcy {node, code}, sensor_dropout / sensor_restore {sensor, index},\n"
-      "            cuffs_detached, cuffs_attached; sensors: encoder, torque, cuff_force,\n"
-      "            heel_switch, toe_switch, inclinometer\n";
+      "            cuffs_detached, cuffs_attached, missed_heel_strike {leg: right | left: the\n"
+      "            heel switch stays open through that foot's next stance}; sensors: encoder,\n"
+      "            torque, cuff_force, heel_switch, toe_switch, inclinometer\n";
   info.options = {
       {"profile", "FILE", "gait profile (overrides sim.profile)"},
       {"ground-truth", "FILE", "write the ground-truth CSV here (overrides sim.ground_truth_csv)"},

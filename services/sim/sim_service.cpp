@@ -31,6 +31,10 @@ SimServiceConfig SimServiceConfig::from_config(const config::Node& root,
     c.physics = sim::SimConfig::from_config(physics.root());
     physics.finish();
   }
+  // Cadence changes given here replace the physics file's (gait.cadence_changes).
+  if (n.has("cadence_changes")) {
+    c.physics.cadence_changes = sim::CadenceChange::list_from_config(n, "cadence_changes");
+  }
   // A gait profile given here (or on the command line) replaces the physics file's.
   std::string profile;
   if (n.has("profile")) profile = config::resolve_path(n, n.get<std::string>("profile"));
@@ -96,8 +100,12 @@ void SimService::configure(service::Context& ctx) {
       config_.physics.rate_hz, config_.ground_truth_csv.empty() ? "off" : config_.ground_truth_csv,
       config_.faults.size());
   for (const FaultEvent& f : config_.faults) {
-    logger_->info("event=fault_scheduled kind={} at_s={:.3f} node={} joint={} index={}",
-                  to_string(f.kind), rt::ns_to_s(f.at_ns), f.node, f.joint, f.index);
+    logger_->info("event=fault_scheduled kind={} at_s={:.3f} node={} joint={} index={} leg={}",
+                  to_string(f.kind), rt::ns_to_s(f.at_ns), f.node, f.joint, f.index,
+                  kLegNames[static_cast<std::size_t>(f.leg)]);
+  }
+  for (const sim::CadenceChange& cc : config_.physics.cadence_changes) {
+    logger_->info("event=cadence_change_scheduled at_s={:.3f} factor={:.3f}", cc.at_s, cc.factor);
   }
   c_frames_in_ = &status_->counter("frames_in");
   c_frames_out_ = &status_->counter("frames_out");
@@ -178,6 +186,9 @@ void SimService::apply_faults(std::int64_t now_ns) noexcept {
         break;
       case FaultKind::kCuffsAttached:
         sim_->set_cuffs_attached(true);
+        break;
+      case FaultKind::kMissedHeelStrike:
+        sim_->miss_next_heel_strike(f.leg);
         break;
     }
     c_faults_->fetch_add(1, std::memory_order_relaxed);

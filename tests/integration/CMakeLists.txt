@@ -45,3 +45,73 @@ if(TARGET exo_gait_phase AND TARGET exo_sim AND TARGET exo_can_io)
     EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>")
   add_dependencies(test_gait_phase_processes exo_sim exo_can_io exo_gait_phase)
 endif()
+
+# exo_gait_phase behind exo_sim + exo_can_io scored against exo_sim's ground-truth CSV: phase and
+# frequency error at steady cadence, re-lock after a cadence change, a missed heel strike.
+if(TARGET exo_gait_phase AND TARGET exo_sim AND TARGET exo_can_io)
+  exo_gtest(test_gait_phase_tracking SOURCES gait_phase_tracking_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 120)
+  target_include_directories(test_gait_phase_tracking PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/gait)
+  target_compile_definitions(test_gait_phase_tracking PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>")
+  add_dependencies(test_gait_phase_tracking exo_sim exo_can_io exo_gait_phase)
+endif()
+
+# exo_impedance behind exo_sim + exo_can_io with a stand-in for exo_trajectory: seq matching,
+# the hold when DesiredTrajectory stops, exo_can_io's safe state when exo_impedance dies.
+add_executable(test_trajectory_source test_trajectory_source.cpp)
+target_link_libraries(test_trajectory_source PRIVATE exo_dds exo_rt exo_types)
+set_target_properties(test_trajectory_source PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+exo_apply_warnings(test_trajectory_source)
+
+if(TARGET exo_impedance AND TARGET exo_sim AND TARGET exo_can_io)
+  exo_gtest(test_impedance_processes SOURCES impedance_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 120)
+  target_compile_definitions(test_impedance_processes PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>"
+    TEST_TRAJECTORY_SOURCE_BIN="$<TARGET_FILE:test_trajectory_source>"
+    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_impedance_processes exo_sim exo_can_io exo_impedance
+    test_trajectory_source)
+endif()
+
+if(TARGET exo_trajectory AND TARGET exo_gait_phase AND TARGET exo_sim AND TARGET exo_can_io)
+  exo_gtest(test_trajectory_processes SOURCES trajectory_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types exo_trajectory_core LABELS integration
+    TIMEOUT 180)
+  target_compile_definitions(test_trajectory_processes PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_trajectory_processes exo_sim exo_can_io exo_gait_phase exo_trajectory)
+endif()
+
+if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND TARGET exo_sim
+   AND TARGET exo_can_io)
+  exo_gtest(test_loop_processes SOURCES loop_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 240)
+  target_compile_definitions(test_loop_processes PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_loop_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance)
+endif()
+
+# exo_learner against a fake trajectory service (policies in, cycle records out).
+if(TARGET exo_learner AND TARGET exo_learner_core)
+  add_executable(fake_trajectory fake_trajectory.cpp)
+  target_link_libraries(fake_trajectory PRIVATE exo_dds exo_types exo_learner_core)
+  target_include_directories(fake_trajectory PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/learner)
+  set_target_properties(fake_trajectory PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  exo_apply_warnings(fake_trajectory)
+  exo_gtest(test_learner_processes SOURCES learner_process_test.cpp
+    DEPS exo_test_process exo_learner_core exo_dds exo_types LABELS integration TIMEOUT 120)
+  target_compile_definitions(test_learner_processes PRIVATE
+    EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>" FAKE_TRAJECTORY_BIN="$<TARGET_FILE:fake_trajectory>")
+  add_dependencies(test_learner_processes exo_learner fake_trajectory)
+endif()

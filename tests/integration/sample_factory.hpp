@@ -72,8 +72,8 @@ inline void make(exo::DesiredTrajectory& s, std::uint64_t k) {
   fill_array(s.qdd_d_rad_s2(), k, 3);
   fill_array(s.kp_nm_per_rad(), k, 4);
   fill_array(s.kd_nm_s_per_rad(), k, 5);
-  s.policy_id(static_cast<uint32_t>(k + 1));
-  s.rollout_id(static_cast<uint32_t>(k + 2));
+  s.policy_id({static_cast<uint32_t>(k + 1), static_cast<uint32_t>(k + 3)});
+  s.rollout_id({static_cast<uint32_t>(k + 2), static_cast<uint32_t>(k + 4)});
 }
 
 inline void make(exo::JointCommand& s, std::uint64_t k) {

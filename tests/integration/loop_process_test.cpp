@@ -1,0 +1,368 @@
+// The closed loop of five processes over shared-memory DDS at 1 kHz: exo_sim -> exo_can_io ->
+// exo_gait_phase -> exo_trajectory -> exo_impedance -> exo_can_io, the simulated pilot walking
+// the flat profile with the default policy.
+//  * 30 s: every JointCommand's seq is that of a SensorFrame and of a DesiredTrajectory, with
+//    the frame's stamp; (almost) every frame is answered; deadline misses and late commands are
+//    counted and printed; exo_can_io stays operational; the exoskeleton follows the pilot
+//    (ground truth from the simulator).
+//  * SIGKILL exo_trajectory: exo_impedance switches to the hold mode and exo_can_io does not
+//    leave its operational state.
+//  * SIGKILL exo_impedance: exo_can_io enters its safe state; the simulator's ground truth shows
+//    zero torque at the drives within three SYNCs.
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dds/endpoints.hpp"
+#include "dds/rt_endpoints.hpp"
+#include "exo_types/desired_trajectoryPubSubTypes.h"
+#include "exo_types/joint_commandPubSubTypes.h"
+#include "exo_types/sensor_framePubSubTypes.h"
+#include "exo_types/service_statusPubSubTypes.h"
+#include "ground_truth_csv.hpp"
+#include "process.hpp"
+#include "rt/clock.hpp"
+
+namespace exo {
+namespace {
+
+using test::Process;
+using namespace std::chrono_literals;
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// The deployed configuration files with this test's domain, buses and paths.
+struct Rig {
+  int domain = test::unique_domain_id();
+  std::string dir, truth;
+
+  Rig() {
+    dir = "/tmp/exo_loop_test_" + std::to_string(getpid());
+    truth = dir + "/truth.csv";
+    std::system(("rm -rf " + dir + " && mkdir -p " + dir + "/config").c_str());
+    const std::string tag = "l" + std::to_string(getpid());
+    const std::string deployed = std::string(EXO_SOURCE_DIR) + "/deploy/config/";
+    const std::string dds = "dds: {transport: shm, domain_id: " + std::to_string(domain) + "}\n";
+    auto without_dds = [](const std::string& text) {
+      std::string out, line;
+      std::istringstream in(text);
+      while (std::getline(in, line)) {
+        if (line.rfind("dds:", 0) != 0) out += line + "\n";
+      }
+      return out;
+    };
+    // The deployed real-time settings (SCHED_FIFO priorities): the loop is tested as deployed.
+    auto rt_line = [&](const std::string& file) {
+      std::string line;
+      std::istringstream in(read_file(deployed + file));
+      while (std::getline(in, line)) {
+        if (line.rfind("rt:", 0) == 0) return line + "\n";
+      }
+      return std::string();
+    };
+    std::ofstream(dir + "/config/sim.yaml")
+        << dds << rt_line("sim.yaml") << "sim:\n  physics_file: " << deployed
+        << "sim_physics.yaml\n  frame_map: " << deployed
+        << "frame_map.yaml\n  profile: " << EXO_SOURCE_DIR
+        << "/deploy/profiles/flat_walking.yaml\n  buses:\n    actuators: {backend: virtual, "
+        << "virtual: {name: " << tag
+        << "_act}}\n    sensors: {backend: virtual, virtual: {name: " << tag
+        << "_sen}}\n  ground_truth_csv: " << truth << "\n  ground_truth_rate_hz: 1000\n";
+    std::ofstream(dir + "/config/can_io.yaml")
+        << dds << rt_line("can_io.yaml") << "can_io:\n  frame_map: " << deployed
+        << "frame_map.yaml\n"
+        << "  buses:\n    actuators: {backend: virtual, virtual: {name: " << tag
+        << "_act}}\n    sensors: {backend: virtual, virtual: {name: " << tag << "_sen}}\n"
+        << "  master: {startup_grace_ms: 1500}\n";
+    std::ofstream(dir + "/config/gait_phase.yaml")
+        << dds << without_dds(read_file(deployed + "gait_phase.yaml"));
+    // The deployed trajectory file without persistence (and its paths made absolute).
+    std::string tr = without_dds(read_file(deployed + "trajectory.yaml"));
+    const std::string pd = "policy_dir: /var/tmp/exo/policies";
+    if (auto at = tr.find(pd); at != std::string::npos)
+      tr.replace(at, pd.size(), "policy_dir: \"\"");
+    const std::string prof = "profile: ../profiles/";
+    if (auto at = tr.find(prof); at != std::string::npos) {
+      tr.replace(at, prof.size(), "profile: " + std::string(EXO_SOURCE_DIR) + "/deploy/profiles/");
+    }
+    std::ofstream(dir + "/config/trajectory.yaml") << dds << tr;
+    std::ofstream(dir + "/config/impedance.yaml")
+        << dds << without_dds(read_file(deployed + "impedance.yaml"));
+  }
+  ~Rig() {
+    if (std::getenv("EXO_KEEP_TEST_DIR") == nullptr) std::system(("rm -rf " + dir).c_str());
+  }
+
+  Process start(const std::string& bin, const std::string& name) const {
+    return Process({bin, "--config", dir + "/config/" + name + ".yaml", "--log-level", "info"},
+                   dir + "/" + name + ".log");
+  }
+  std::string log(const std::string& name) const { return read_file(dir + "/" + name + ".log"); }
+};
+
+struct Observer {
+  std::unique_ptr<dds::Participant> participant;
+  std::unique_ptr<dds::RtReader<exo::SensorFramePubSubType>> frames;
+  std::unique_ptr<dds::RtReader<exo::DesiredTrajectoryPubSubType>> desired;
+  std::unique_ptr<dds::RtReader<exo::JointCommandPubSubType>> commands;
+  std::unique_ptr<dds::Reader<exo::ServiceStatusPubSubType>> status;
+  dds::Wakeup wake;
+
+  explicit Observer(int domain) {
+    dds::DdsConfig c;
+    c.domain_id = domain;
+    c.participant_name = "observer";
+    participant = std::make_unique<dds::Participant>(c);
+    frames = std::make_unique<dds::RtReader<exo::SensorFramePubSubType>>(
+        *participant, dds::topics::kSensorFrame, dds::TopicClass::kRealTime, &wake);
+    desired = std::make_unique<dds::RtReader<exo::DesiredTrajectoryPubSubType>>(
+        *participant, dds::topics::kDesiredTrajectory, dds::TopicClass::kRealTime, &wake);
+    commands = std::make_unique<dds::RtReader<exo::JointCommandPubSubType>>(
+        *participant, dds::topics::kJointCommand, dds::TopicClass::kRealTime, &wake);
+    status = std::make_unique<dds::Reader<exo::ServiceStatusPubSubType>>(
+        *participant, dds::topics::kServiceStatus, dds::TopicClass::kStatus, &wake);
+  }
+};
+
+struct Seen {
+  std::map<std::uint64_t, std::int64_t> frames;   // seq -> stamp
+  std::map<std::uint64_t, std::int64_t> desired;  // seq -> stamp
+  struct Command {
+    std::int64_t stamp = 0;
+    exo::ControlMode mode = exo::MODE_ZERO_TORQUE;
+    std::int64_t received_ns = 0;
+  };
+  std::map<std::uint64_t, Command> commands;
+  std::map<std::string, exo::ServiceStatus> status;  // newest per service
+  std::uint64_t duplicate_commands = 0;
+};
+
+void drain(Observer& o, Seen& s) {
+  exo::SensorFrame f;
+  exo::DesiredTrajectory d;
+  exo::JointCommand c;
+  exo::ServiceStatus st;
+  while (o.frames->take(f)) s.frames[f.seq()] = f.source_stamp_ns();
+  while (o.desired->take(d)) s.desired[d.seq()] = d.source_stamp_ns();
+  while (o.commands->take(c)) {
+    if (s.commands.count(c.seq()) != 0) ++s.duplicate_commands;
+    s.commands[c.seq()] = Seen::Command{c.source_stamp_ns(), c.mode(), rt::now_ns()};
+  }
+  while (o.status->take(st)) s.status[st.service().c_str()] = st;
+}
+
+void run_for(Observer& o, Seen& s, std::chrono::nanoseconds d) {
+  const std::int64_t until = rt::now_ns() + d.count();
+  while (rt::now_ns() < until) {
+    (void)dds::Wakeup::wait_any({o.wake.fd()}, 10'000'000);
+    o.wake.drain();
+    drain(o, s);
+  }
+}
+
+std::optional<std::uint64_t> counter_of(const exo::ServiceStatus& s, const std::string& name) {
+  for (const exo::NamedCounter& c : s.counters()) {
+    if (name == c.name().c_str()) return c.value();
+  }
+  return std::nullopt;
+}
+
+TEST(LoopProcesses, FiveProcessesRun30sWithMatchingSeqThenHoldAndSafeStateOnKills) {
+  Rig rig;
+  Process sim = rig.start(EXO_SIM_BIN, "sim");
+  Process io = rig.start(EXO_CAN_IO_BIN, "can_io");
+  Process gp = rig.start(EXO_GAIT_PHASE_BIN, "gait_phase");
+  Process tr = rig.start(EXO_TRAJECTORY_BIN, "trajectory");
+  Process imp = rig.start(EXO_IMPEDANCE_BIN, "impedance");
+  Observer obs(rig.domain);
+  Seen warm;
+
+  // Up: commands in impedance mode (the controller ramps in after the first trajectories).
+  const std::int64_t up_until = rt::now_ns() + 30'000'000'000;
+  bool impedance = false;
+  while (!impedance && rt::now_ns() < up_until) {
+    run_for(obs, warm, 100ms);
+    for (const auto& [seq, c] : warm.commands)
+      impedance = impedance || c.mode == exo::MODE_IMPEDANCE;
+  }
+  ASSERT_TRUE(impedance) << "no JointCommand in impedance mode; exo_impedance log:\n"
+                         << rig.log("impedance");
+  run_for(obs, warm, 3s);  // walking detected, ramps done
+
+  // 30 s of the running loop.
+  Seen s;
+  const std::int64_t loop_start_ns = rt::now_ns();
+  run_for(obs, s, 30s);
+  const std::int64_t loop_end_ns = rt::now_ns();
+  run_for(obs, s, 200ms);  // answers in flight
+
+  std::uint64_t frames = 0, answered = 0, stamp_mismatch = 0, no_desired = 0, impedance_mode = 0;
+  for (const auto& [seq, stamp] : s.frames) {
+    if (seq == s.frames.rbegin()->first) break;  // the last one may be in flight
+    ++frames;
+    auto c = s.commands.find(seq);
+    if (c == s.commands.end()) continue;
+    ++answered;
+    if (c->second.stamp != stamp) ++stamp_mismatch;
+    if (s.desired.count(seq) == 0) ++no_desired;
+    if (c->second.mode == exo::MODE_IMPEDANCE) ++impedance_mode;
+  }
+  std::uint64_t orphan_commands = 0;
+  for (const auto& [seq, c] : s.commands) {
+    if (s.frames.count(seq) == 0 && seq > s.frames.begin()->first) ++orphan_commands;
+  }
+  ASSERT_GT(frames, 29'000u) << "SensorFrames at 1 kHz for 30 s";
+  std::printf(
+      "30 s loop: %llu frames, %llu answered (%.3f %%), %llu in impedance mode, %llu commands "
+      "without a DesiredTrajectory of their seq, %llu stamp mismatches, %llu duplicates\n",
+      static_cast<unsigned long long>(frames), static_cast<unsigned long long>(answered),
+      100.0 * static_cast<double>(answered) / static_cast<double>(frames),
+      static_cast<unsigned long long>(impedance_mode), static_cast<unsigned long long>(no_desired),
+      static_cast<unsigned long long>(stamp_mismatch),
+      static_cast<unsigned long long>(s.duplicate_commands));
+  EXPECT_EQ(stamp_mismatch, 0u) << "a JointCommand with another stamp than its SensorFrame";
+  EXPECT_EQ(orphan_commands, 0u) << "a JointCommand whose seq is no SensorFrame's";
+  EXPECT_EQ(s.duplicate_commands, 0u);
+  EXPECT_GE(answered, frames * 995 / 1000) << "SensorFrames without a JointCommand";
+  // A command without its own DesiredTrajectory is one exo_impedance did not wait for (newest
+  // trajectory or hold, counted there); in a healthy loop they are rare.
+  EXPECT_LE(no_desired, answered / 100);
+  EXPECT_GE(impedance_mode, answered * 99 / 100);
+
+  for (const char* name :
+       {"exo_sim", "exo_can_io", "exo_gait_phase", "exo_trajectory", "exo_impedance"}) {
+    auto it = s.status.find(name);
+    ASSERT_NE(it, s.status.end()) << "no ServiceStatus of " << name;
+    std::printf("  %-15s state %d deadline_misses %llu seq_gaps %llu latency p99 %.0f us\n", name,
+                static_cast<int>(it->second.state()),
+                static_cast<unsigned long long>(it->second.deadline_misses()),
+                static_cast<unsigned long long>(it->second.seq_gaps()),
+                it->second.loop().latency_p99_us());
+  }
+  const exo::ServiceStatus& io_status = s.status.at("exo_can_io");
+  EXPECT_EQ(io_status.state(), exo::STATE_ACTIVE) << "exo_can_io left operation during the loop";
+  for (const char* c : {"late_commands", "missed_commands", "safe_entries"}) {
+    if (auto v = counter_of(io_status, c)) {
+      std::printf("  exo_can_io %s %llu\n", c, static_cast<unsigned long long>(*v));
+    }
+  }
+  // exo_can_io's command watchdog trips when a command is more than two SYNCs old: the chain's
+  // p99.9 is near that on a loaded 2-core machine (docs/reliability.md), so a few trips in 30 s
+  // are tolerated and printed; a controller that falls behind trips it every few cycles.
+  ASSERT_NE(warm.status.count("exo_can_io"), 0u);
+  const std::optional<std::uint64_t> safe_before =
+      counter_of(warm.status.at("exo_can_io"), "safe_entries");
+  const std::optional<std::uint64_t> safe_after = counter_of(io_status, "safe_entries");
+  ASSERT_TRUE(safe_before && safe_after);
+  std::printf("  exo_can_io watchdog trips during the 30 s: %llu\n",
+              static_cast<unsigned long long>(*safe_after - *safe_before));
+  EXPECT_LE(*safe_after - *safe_before, 5u) << "exo_can_io kept entering its safe state";
+
+  // The exoskeleton follows the pilot: joint angles of the exoskeleton against the pilot's
+  // intended ones during the 30 s (ground truth).
+  {
+    const test::GroundTruthCsv t(rig.truth);
+    ASSERT_GT(t.rows(), 10'000u);
+    const std::vector<double>& mono = t.column("mono_ns");
+    static const char* joints[] = {"right_hip", "right_knee", "left_hip", "left_knee"};
+    double sq = 0.0, force_sq = 0.0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < t.rows(); ++i) {
+      if (mono[i] < static_cast<double>(loop_start_ns) ||
+          mono[i] > static_cast<double>(loop_end_ns))
+        continue;
+      for (const char* j : joints) {
+        const double e = t.column(std::string("exo_q_") + j + "_rad")[i] -
+                         t.column(std::string("pilot_qi_") + j + "_rad")[i];
+        sq += e * e;
+        const double f = t.column(std::string("cuff_force_") + j + "_n")[i];
+        force_sq += f * f;
+      }
+      ++n;
+    }
+    ASSERT_GT(n, 20'000u);
+    const double rms = std::sqrt(sq / (4.0 * static_cast<double>(n)));
+    const double force_rms = std::sqrt(force_sq / (4.0 * static_cast<double>(n)));
+    std::printf("  exoskeleton vs pilot's intended angle: RMS %.4f rad; cuff force RMS %.2f N\n",
+                rms, force_rms);
+    EXPECT_LT(rms, 0.1) << "the exoskeleton does not follow the pilot";
+  }
+
+  // Kill exo_trajectory: exo_impedance holds, exo_can_io stays operational.
+  tr.kill(SIGKILL);
+  (void)tr.wait(5s);
+  const std::int64_t tr_killed_ns = rt::now_ns();
+  Seen after_tr;
+  run_for(obs, after_tr, 2s);
+  std::uint64_t hold = 0, total = 0;
+  for (const auto& [seq, c] : after_tr.commands) {
+    if (c.received_ns < tr_killed_ns + 200'000'000) continue;  // the switch itself
+    ++total;
+    if (c.mode == exo::MODE_HOLD) ++hold;
+  }
+  EXPECT_GT(total, 1000u) << "exo_impedance stopped commanding when its trajectory died";
+  EXPECT_EQ(hold, total) << "not in hold mode after exo_trajectory died";
+  ASSERT_NE(after_tr.status.count("exo_can_io"), 0u);
+  EXPECT_EQ(after_tr.status.at("exo_can_io").state(), exo::STATE_ACTIVE)
+      << "exo_can_io left operation although exo_impedance kept commanding";
+  if (after_tr.status.count("exo_impedance") != 0) {
+    std::printf("  exo_impedance after the trajectory died: state %d, \"%s\"\n",
+                static_cast<int>(after_tr.status.at("exo_impedance").state()),
+                after_tr.status.at("exo_impedance").message().c_str());
+  }
+
+  // Kill exo_impedance: exo_can_io goes to its safe state; zero torque at the drives.
+  const std::int64_t imp_killed_ns = rt::now_ns();
+  imp.kill(SIGKILL);
+  (void)imp.wait(5s);
+  Seen after_imp;
+  run_for(obs, after_imp, 1500ms);
+  ASSERT_NE(after_imp.status.count("exo_can_io"), 0u);
+  EXPECT_EQ(after_imp.status.at("exo_can_io").state(), exo::STATE_SAFE);
+  sim.kill(SIGTERM);
+  (void)sim.wait(10s);
+  const test::GroundTruthCsv t(rig.truth);
+  const std::vector<double>& mono = t.column("mono_ns");
+  const std::vector<double>& syncs = t.column("syncs");
+  double kill_sync = -1, safe_sync = -1;
+  bool torque_before = false;
+  for (std::size_t i = 0; i < t.rows(); ++i) {
+    bool zero = true;
+    for (const char* j : {"right_hip", "right_knee", "left_hip", "left_knee"}) {
+      if (t.column(std::string("tau_command_") + j + "_nm")[i] != 0.0) zero = false;
+    }
+    if (mono[i] < static_cast<double>(imp_killed_ns)) {
+      torque_before = torque_before || !zero;
+      kill_sync = syncs[i];
+      continue;
+    }
+    if (zero && safe_sync < 0) safe_sync = syncs[i];
+    if (!zero) safe_sync = -1;  // torque again: not a lasting safe state
+  }
+  EXPECT_TRUE(torque_before) << "the hold mode commanded no torque at all";
+  ASSERT_GE(safe_sync, 0) << "no lasting zero torque after exo_impedance died";
+  std::printf("  safe state at the drives %.0f SYNCs after exo_impedance was killed\n",
+              safe_sync - kill_sync);
+  // command_timeout_cycles (2) missing commands after the last one that arrived, and that last
+  // one may itself have been in flight at the kill and applied late (at SYNC n+2): so at most
+  // 2 + 2 SYNCs from the last SYNC before the kill.
+  EXPECT_LE(safe_sync - kill_sync, 4.0);
+}
+
+}  // namespace
+}  // namespace exo
