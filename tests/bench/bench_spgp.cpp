@@ -1,8 +1,9 @@
 // SPGP benchmarks.
 //  * Training: train() at M = 50 on simulator-shaped data (q_k from q_{k-1} and a cuff force),
 //    N = 2,000 ... 32,000, with a fixed budget of likelihood+gradient evaluations (tolerances
-//    off), so every N does the same optimiser work; the growth exponent in N is the slope of a
-//    least-squares line through (log N, log t). FITC is O(N M^2), so it should be about 1.
+//    off; 3 warm-start iterations, the rest in stage 2), so every N does the same optimiser
+//    work; the growth exponent in N is the slope of a least-squares line through
+//    (log N, log t). FITC is O(N M^2), so it should be about 1.
 //  * Prediction: Predictor::predict (mean and variance) per sample at M = 20, 50, 100, and the
 //    four joints of one 1 kHz cycle at M = 50 (target: well under 20 us).
 // The final lines "summary: ..." give the figures. Runs in well under two minutes.
@@ -60,6 +61,7 @@ TrainingOptions fixed_work_options(std::size_t m, int evaluations) {
   o.num_inducing = m;
   o.optimiser.max_evaluations = evaluations;
   o.optimiser.max_iterations = 1000000;
+  o.warm_start_iterations = 3;  // both training stages share the budget (same cost each)
   o.optimiser.gradient_tolerance = 0.0;
   o.optimiser.relative_tolerance = 0.0;
   return o;

@@ -26,6 +26,9 @@ TrainingOptions TrainingOptions::from_config(const config::Node& node) {
   if (o.noise_floor_ratio >= o.initial_noise_ratio) {
     node.fail("noise_floor_ratio", "must be below initial_noise_ratio");
   }
+  o.warm_start_iterations =
+      node.get_or_in("warm_start_iterations", o.warm_start_iterations, 0, 100000);
+  o.hold_noise = node.get_or("hold_noise", o.hold_noise);
   LbfgsOptions& l = o.optimiser;
   l.max_iterations = node.get_or_in("max_iterations", l.max_iterations, 0, 100000);
   l.max_evaluations = node.get_or_in("max_evaluations", l.max_evaluations, 1, 1000000);
@@ -144,15 +147,77 @@ TrainingResult train(const Eigen::MatrixXd& inputs, const Eigen::VectorXd& targe
   p0.inducing = initial_inducing(xn, m, options.init, options.kmeans_iterations, options.seed);
 
   FitcObjective objective(xn, yc, m, floor);
-  const LbfgsObjective f = [&objective](const Eigen::VectorXd& theta, Eigen::VectorXd& grad) {
-    const double ll = objective.log_likelihood(theta, &grad);
-    grad = -grad;
-    return -ll;  // minimise the negative evidence
+  const auto num_params = static_cast<Eigen::Index>(objective.num_parameters());
+  const Eigen::Index noise_index = d + 1;  // log(sigma^2 - floor) in the parameter vector
+  // Minimises the negative evidence over the parameters `free_idx` (indices into theta), the
+  // others held at their values in `theta`; returns the result with x the full vector.
+  const auto optimise = [&](Eigen::VectorXd theta, const std::vector<Eigen::Index>& free_idx,
+                            const LbfgsOptions& lopt) {
+    const auto k = static_cast<Eigen::Index>(free_idx.size());
+    Eigen::VectorXd full = theta;
+    Eigen::VectorXd full_grad(num_params);
+    const LbfgsObjective f = [&](const Eigen::VectorXd& sub, Eigen::VectorXd& grad) {
+      for (Eigen::Index i = 0; i < k; ++i) full(free_idx[static_cast<std::size_t>(i)]) = sub(i);
+      const double ll = objective.log_likelihood(full, &full_grad);
+      grad.resize(k);
+      for (Eigen::Index i = 0; i < k; ++i)
+        grad(i) = -full_grad(free_idx[static_cast<std::size_t>(i)]);
+      return -ll;
+    };
+    Eigen::VectorXd sub0(k);
+    for (Eigen::Index i = 0; i < k; ++i) sub0(i) = theta(free_idx[static_cast<std::size_t>(i)]);
+    LbfgsResult res = lbfgs_minimize(f, std::move(sub0), lopt);
+    for (Eigen::Index i = 0; i < k; ++i) theta(free_idx[static_cast<std::size_t>(i)]) = res.x(i);
+    res.x = std::move(theta);
+    return res;
   };
-  const LbfgsResult res = lbfgs_minimize(f, objective.pack(p0), options.optimiser);
+
+  Eigen::VectorXd theta = objective.pack(p0);
+  TrainingReport report;
+  const LbfgsOptions& total = options.optimiser;
+  const int stage1_iterations = std::min(options.warm_start_iterations, total.max_iterations);
+  bool stop = false;
+  if (stage1_iterations > 0) {
+    // Stage 1: hyperparameters only, pseudo-inputs held at their initial positions.
+    std::vector<Eigen::Index> free_idx(static_cast<std::size_t>(d + 2));
+    std::iota(free_idx.begin(), free_idx.end(), Eigen::Index{0});
+    LbfgsOptions lopt = total;
+    lopt.max_iterations = stage1_iterations;
+    LbfgsResult res = optimise(theta, free_idx, lopt);
+    theta = std::move(res.x);
+    report.reason = res.reason;
+    report.iterations = res.iterations;
+    report.warm_start_iterations = res.iterations;
+    report.evaluations = res.evaluations;
+    for (double v : res.f_history) report.log_likelihood.push_back(-v);
+    stop = res.reason == LbfgsStop::kNotFinite;
+  }
+  LbfgsOptions lopt = total;
+  lopt.max_iterations = total.max_iterations - report.iterations;
+  lopt.max_evaluations = total.max_evaluations - report.evaluations;
+  if (!stop &&
+      (report.log_likelihood.empty() || (lopt.max_iterations > 0 && lopt.max_evaluations > 0))) {
+    // Stage 2 (or the only stage): pseudo-inputs and hyperparameters, the noise held unless
+    // `hold_noise` is false.
+    std::vector<Eigen::Index> free_idx;
+    free_idx.reserve(static_cast<std::size_t>(num_params));
+    for (Eigen::Index i = 0; i < num_params; ++i) {
+      if (i != noise_index || !options.hold_noise) free_idx.push_back(i);
+    }
+    LbfgsResult res = optimise(theta, free_idx, lopt);
+    theta = std::move(res.x);
+    report.reason = res.reason;
+    report.iterations += res.iterations;
+    report.evaluations += res.evaluations;
+    // Its start is stage 1's end (same point and objective): not repeated.
+    const std::size_t first = report.log_likelihood.empty() ? 0 : 1;
+    for (std::size_t i = first; i < res.f_history.size(); ++i) {
+      report.log_likelihood.push_back(-res.f_history[i]);
+    }
+  }
 
   TrainingResult out;
-  if (Status s = objective.fill_model(res.x, out.model); !s.ok()) {
+  if (Status s = objective.fill_model(theta, out.model); !s.ok()) {
     throw std::runtime_error("spgp::train: " + s.reason);
   }
   out.model.input_mean.assign(mean.data(), mean.data() + d);
@@ -161,11 +226,7 @@ TrainingResult train(const Eigen::MatrixXd& inputs, const Eigen::VectorXd& targe
   if (Status s = out.model.validate(); !s.ok()) {
     throw std::runtime_error("spgp::train: trained model is invalid: " + s.reason);
   }
-  out.report.reason = res.reason;
-  out.report.iterations = res.iterations;
-  out.report.evaluations = res.evaluations;
-  out.report.log_likelihood.reserve(res.f_history.size());
-  for (double v : res.f_history) out.report.log_likelihood.push_back(-v);
+  out.report = std::move(report);
   out.report.jitter = objective.last_jitter();
   return out;
 }

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "exact_gp.hpp"
+#include "gp_comparison.hpp"
 #include "learning/spgp/predictor.hpp"
 
 namespace exo::spgp {
@@ -68,61 +68,11 @@ Problem simulator_like(unsigned seed, Eigen::Index n_train) {
   return p;
 }
 
-double rms(const Eigen::VectorXd& e) {
-  return std::sqrt(e.squaredNorm() / static_cast<double>(e.size()));
-}
+using testing::Comparison;
+using testing::record;
 
-struct Comparison {
-  double spgp_rmse, gp_rmse, spgp_rmse_truth, gp_rmse_truth;
-};
-
-// Trains the SPGP and a full GP (same kernel, its own fitted hyperparameters, same
-// normalisation) on the same data and returns the test RMSEs.
 Comparison compare(const Problem& p, std::size_t m) {
-  TrainingOptions opt;
-  opt.num_inducing = m;
-  opt.optimiser.max_iterations = 300;
-  const TrainingResult r = train(p.x_train, p.y_train, opt);
-  Predictor pred;
-  EXPECT_TRUE(pred.load(r.model).ok());
-
-  const Model& mod = r.model;
-  const Eigen::Index d = p.x_train.cols();
-  Eigen::RowVectorXd mean(d), scale(d);
-  for (Eigen::Index k = 0; k < d; ++k) {
-    mean(k) = mod.input_mean[static_cast<std::size_t>(k)];
-    scale(k) = mod.input_scale[static_cast<std::size_t>(k)];
-  }
-  const Eigen::MatrixXd xn = (p.x_train.rowwise() - mean).array().rowwise() / scale.array();
-  const double y_mean = p.y_train.mean();
-  testing::ExactGp gp(xn, p.y_train.array() - y_mean);
-  const double var_y = (p.y_train.array() - y_mean).square().mean();
-  Eigen::VectorXd theta0(d + 2);
-  theta0.head(d).setZero();
-  theta0(d) = std::log(var_y);
-  theta0(d + 1) = std::log(0.01 * var_y);
-  gp.fit(theta0);
-
-  Eigen::VectorXd e_spgp(p.x_test.rows()), e_gp(p.x_test.rows());
-  Eigen::VectorXd t_spgp(p.x_test.rows()), t_gp(p.x_test.rows());
-  for (Eigen::Index i = 0; i < p.x_test.rows(); ++i) {
-    const Eigen::RowVectorXd x = p.x_test.row(i);
-    const double mu =
-        pred.predict(std::span<const double>(x.data(), static_cast<std::size_t>(d))).mean;
-    const double mu_gp = y_mean + gp.predict_mean((x - mean).array() / scale.array());
-    e_spgp(i) = mu - p.y_test(i);
-    e_gp(i) = mu_gp - p.y_test(i);
-    t_spgp(i) = mu - p.f_test(i);
-    t_gp(i) = mu_gp - p.f_test(i);
-  }
-  return {rms(e_spgp), rms(e_gp), rms(t_spgp), rms(t_gp)};
-}
-
-void record(const Comparison& c) {
-  ::testing::Test::RecordProperty("spgp_rmse", std::to_string(c.spgp_rmse));
-  ::testing::Test::RecordProperty("gp_rmse", std::to_string(c.gp_rmse));
-  ::testing::Test::RecordProperty("spgp_rmse_vs_truth", std::to_string(c.spgp_rmse_truth));
-  ::testing::Test::RecordProperty("gp_rmse_vs_truth", std::to_string(c.gp_rmse_truth));
+  return testing::compare_with_exact_gp(p.x_train, p.y_train, p.x_test, p.y_test, &p.f_test, m);
 }
 
 TEST(SpgpTraining, OneDimensionalRmseWithinTenPercentOfExactGp) {
@@ -149,6 +99,36 @@ TEST(SpgpTraining, LikelihoodIncreasesMonotonicallyOverIterations) {
   for (std::size_t k = 1; k < ll.size(); ++k) EXPECT_GT(ll[k], ll[k - 1]) << "iteration " << k;
   EXPECT_GT(ll.back() - ll.front(), 100.0);
   EXPECT_EQ(static_cast<int>(ll.size()), r.report.iterations + 1);
+}
+
+// The default training estimates sigma^2 with the pseudo-inputs held (stage 1) and keeps it
+// there while the pseudo-inputs move (stage 2): the estimate is close to the true noise. (Why
+// not jointly: docs/spgp.md, "Noise variance"; the knee test in sim_data_test.cpp.)
+TEST(SpgpTraining, WarmStartKeepsTheNoiseVarianceNearTheTrueNoise) {
+  const Problem p = one_d(8);  // noise variance 0.01
+  TrainingOptions opt;
+  opt.num_inducing = 20;
+  const TrainingResult r = train(p.x_train, p.y_train, opt);
+  EXPECT_GT(r.report.warm_start_iterations, 0);
+  EXPECT_LT(r.report.warm_start_iterations, r.report.iterations);
+  EXPECT_GT(r.model.noise_variance, 0.5 * 0.01);
+  EXPECT_LT(r.model.noise_variance, 2.0 * 0.01);
+}
+
+TEST(SpgpTraining, EvaluationBudgetIsExactAcrossBothStages) {
+  const Problem p = simulator_like(9, 500);
+  TrainingOptions opt;
+  opt.num_inducing = 20;
+  opt.warm_start_iterations = 3;
+  opt.optimiser.max_iterations = 1000000;
+  opt.optimiser.max_evaluations = 12;
+  opt.optimiser.gradient_tolerance = 0.0;
+  opt.optimiser.relative_tolerance = 0.0;
+  const TrainingResult r = train(p.x_train, p.y_train, opt);
+  EXPECT_EQ(r.report.evaluations, 12);
+  EXPECT_EQ(r.report.warm_start_iterations, 3);
+  EXPECT_GT(r.report.iterations, 3);
+  EXPECT_EQ(static_cast<int>(r.report.log_likelihood.size()), r.report.iterations + 1);
 }
 
 TEST(SpgpTraining, PredictiveVarianceGrowsAwayFromTheData) {
@@ -224,13 +204,19 @@ TEST(SpgpTraining, KMeansStartsPseudoInputsInsideTheData) {
 
 TEST(SpgpTraining, OptionsFromConfig) {
   auto doc = config::Document::from_string(
-      "num_inducing: 40\ninit: random_subset\nseed: 9\nmax_iterations: 50\n", "spgp.yaml");
+      "num_inducing: 40\ninit: random_subset\nseed: 9\nmax_iterations: 50\n"
+      "warm_start_iterations: 7\nhold_noise: false\n",
+      "spgp.yaml");
   const TrainingOptions o = TrainingOptions::from_config(doc.root());
   doc.finish();
   EXPECT_EQ(o.num_inducing, 40u);
   EXPECT_EQ(o.init, InducingInit::kRandomSubset);
   EXPECT_EQ(o.seed, 9u);
   EXPECT_EQ(o.optimiser.max_iterations, 50);
+  EXPECT_EQ(o.warm_start_iterations, 7);
+  EXPECT_FALSE(o.hold_noise);
+  EXPECT_EQ(TrainingOptions{}.warm_start_iterations, 100);
+  EXPECT_TRUE(TrainingOptions{}.hold_noise);
   auto bad = config::Document::from_string("num_inducing: 101\n", "spgp.yaml");
   EXPECT_THROW(TrainingOptions::from_config(bad.root()), config::ConfigError);
 }
