@@ -360,8 +360,11 @@ Expected<LearningState, CheckpointError> parse_checkpoint(const std::string& tex
 
 std::optional<CheckpointError> save_checkpoint(const std::string& path,
                                                const LearningState& state) {
+  return write_file_atomic(path, serialize_checkpoint(state));
+}
+
+std::optional<CheckpointError> write_file_atomic(const std::string& path, const std::string& text) {
   using Kind = CheckpointError::Kind;
-  const std::string text = serialize_checkpoint(state);
   const std::string tmp = path + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return error(Kind::kIo, path, "cannot create " + tmp + ": " + errno_text(errno));

@@ -42,6 +42,11 @@ std::string serialize_checkpoint(const LearningState& state);
 Expected<LearningState, CheckpointError> parse_checkpoint(const std::string& text,
                                                           const std::string& name);
 
+/// Writes `text` to `path` atomically: `path.tmp` is written, fsync'ed and renamed over `path`,
+/// then the directory is fsync'ed. nullopt on success; the error (kIo) names the file.
+[[nodiscard]] std::optional<CheckpointError> write_file_atomic(const std::string& path,
+                                                               const std::string& text);
+
 /// Writes `state` to `path` atomically. nullopt on success.
 [[nodiscard]] std::optional<CheckpointError> save_checkpoint(const std::string& path,
                                                              const LearningState& state);

@@ -156,6 +156,19 @@ std::optional<Proposal> Learner::propose() {
   return p;
 }
 
+bool Learner::withdraw(std::uint64_t id) {
+  const auto it = std::find_if(outstanding_.begin(), outstanding_.end(),
+                               [id](const Outstanding& o) { return o.id == id; });
+  if (it == outstanding_.end()) return false;
+  if (it->is_mean) {
+    mean_issued_ = false;
+  } else {
+    issued_fresh_ -= 1;
+  }
+  outstanding_.erase(it);
+  return true;
+}
+
 TellStatus Learner::tell(std::uint64_t id, const CostBreakdown& cost) {
   const auto it = std::find_if(outstanding_.begin(), outstanding_.end(),
                                [id](const Outstanding& o) { return o.id == id; });

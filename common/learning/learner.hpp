@@ -93,6 +93,9 @@ class Learner {
   /// samples of the batch. nullopt when every rollout of the batch is out and the learner
   /// waits for costs (the caller may then run the mean, unreported).
   [[nodiscard]] std::optional<Proposal> propose();
+  /// Forgets an outstanding proposal without a cost (it will never run); its slot in the batch
+  /// is proposed again. False if `id` is not outstanding. Not counted as a discard.
+  bool withdraw(std::uint64_t id);
   /// Reports the cost of a proposal; updates when the batch is complete.
   [[nodiscard]] TellStatus tell(std::uint64_t id, const CostBreakdown& cost);
 

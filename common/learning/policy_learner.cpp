@@ -1,6 +1,7 @@
 #include "learning/policy_learner.hpp"
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -16,7 +17,7 @@ std::size_t PolicyLayout::learned_count() const {
 }
 
 Eigen::Index PolicyLayout::dim() const {
-  return static_cast<Eigen::Index>(2 * n_basis * learned_count());
+  return static_cast<Eigen::Index>((n_shape() + n_gain()) * learned_count());
 }
 
 Eigen::Index PolicyLayout::goal_index(std::size_t joint) const {
@@ -28,12 +29,12 @@ Eigen::Index PolicyLayout::goal_index(std::size_t joint) const {
 
 Eigen::Index PolicyLayout::shape_offset(std::size_t joint) const {
   const Eigen::Index i = goal_index(joint);
-  return i < 0 ? -1 : i * static_cast<Eigen::Index>(2 * n_basis);
+  return i < 0 ? -1 : i * static_cast<Eigen::Index>(n_shape() + n_gain());
 }
 
 Eigen::Index PolicyLayout::gain_offset(std::size_t joint) const {
   const Eigen::Index s = shape_offset(joint);
-  return s < 0 ? -1 : s + static_cast<Eigen::Index>(n_basis);
+  return s < 0 ? -1 : s + static_cast<Eigen::Index>(n_shape());
 }
 
 namespace {
@@ -46,10 +47,29 @@ std::pair<double, double> read_range(const config::Node& node, std::string_view 
 }
 }  // namespace
 
-PolicyLearnerConfig PolicyLearnerConfig::from_config(const config::Node& node) {
+namespace {
+void refuse(const config::Node& node, std::string_view key) {
+  if (node.has(key)) {
+    node.fail(key,
+              "set by the motion configuration (the trajectory service's bounds); remove it here");
+  }
+}
+
+PolicyLearnerConfig parse_policy_learner(const config::Node& node, const PolicyLimits* limits) {
   PolicyLearnerConfig c;
   c.goal.options.rollouts_per_update = 5;
-  c.layout.n_basis = node.get_or_in<std::size_t>("n_basis", c.layout.n_basis, 1, 64);
+  if (limits != nullptr) {
+    for (std::string_view key : {"n_basis", "n_gain_basis", "initial_gain_nm_per_rad"})
+      refuse(node, key);
+    if (limits->n_shape < 1 || limits->n_shape > 64 || limits->n_gain < 1 || limits->n_gain > 64) {
+      node.fail("n_basis", "the motion configuration's basis counts must be in [1, 64]");
+    }
+    c.layout.n_basis = limits->n_shape;
+    c.layout.n_gain_basis = limits->n_gain;
+  } else {
+    c.layout.n_basis = node.get_or_in<std::size_t>("n_basis", c.layout.n_basis, 1, 64);
+    c.layout.n_gain_basis = node.get_or_in<std::size_t>("n_gain_basis", 0, 0, 64);
+  }
   if (node.has("joints")) {
     c.layout.learned.fill(false);
     const std::vector<std::string> names = node.get_list<std::string>("joints", 1, kJoints);
@@ -73,31 +93,53 @@ PolicyLearnerConfig PolicyLearnerConfig::from_config(const config::Node& node) {
   c.cycles_per_sequence =
       node.get_or_in<std::size_t>("cycles_per_sequence", c.cycles_per_sequence, 1, 10000);
   c.learn_goal = node.get_or("learn_goal", c.learn_goal);
-  c.initial_gain_nm_per_rad =
-      node.get_or_in("initial_gain_nm_per_rad", c.initial_gain_nm_per_rad, 10.0, 1e4);
+  if (limits != nullptr) {
+    c.initial_gain_nm_per_rad = limits->initial_gain_nm_per_rad;
+  } else {
+    c.initial_gain_nm_per_rad =
+        node.get_or_in("initial_gain_nm_per_rad", c.initial_gain_nm_per_rad, 10.0, 1e4);
+  }
   if (auto e = node.child_if("exploration")) {
     c.shape_exploration_rad = e->get_or_in("shape_rad", c.shape_exploration_rad, 1e-9, 10.0);
     c.gain_exploration_nm_per_rad =
         e->get_or_in("gain_nm_per_rad", c.gain_exploration_nm_per_rad, 1e-9, 1e4);
     c.goal_exploration_rad = e->get_or_in("goal_rad", c.goal_exploration_rad, 1e-9, 10.0);
   }
-  const config::Node b = node.child("bounds");
+  const std::optional<config::Node> bounds_node =
+      limits != nullptr ? node.child_if("bounds")
+                        : std::optional<config::Node>(node.child("bounds"));
+  const config::Node b = bounds_node ? *bounds_node : config::Document::empty().root();
   c.bounds_mode = b.get_enum_or("mode", c.bounds_mode,
                                 {{"clip", BoundsMode::kClip}, {"resample", BoundsMode::kResample}});
-  std::tie(c.shape_min_rad, c.shape_max_rad) =
-      read_range(b, "shape_rad", {c.shape_min_rad, c.shape_max_rad}, false);
-  std::tie(c.gain_min_nm_per_rad, c.gain_max_nm_per_rad) =
-      read_range(b, "gain_nm_per_rad", {}, true);
-  if (c.gain_min_nm_per_rad < 10.0) {
-    b.fail("gain_nm_per_rad", "K_min must be at least 10 N m/rad (the trajectory service's floor)");
-  }
   c.max_resamples = b.get_or_in<std::size_t>("max_resamples", c.max_resamples, 0, 10000);
-  for (const auto& [key, target] :
-       {std::pair<std::string_view, JointVector*>{"goal_min_rad", &c.goal_min_rad},
-        std::pair<std::string_view, JointVector*>{"goal_max_rad", &c.goal_max_rad}}) {
-    if (!b.has(key)) continue;
-    const std::vector<double> v = b.get_list<double>(key, kJoints, kJoints);
-    for (std::size_t j = 0; j < kJoints; ++j) (*target)[static_cast<Eigen::Index>(j)] = v[j];
+  if (limits != nullptr) {
+    for (std::string_view key : {"shape_rad", "gain_nm_per_rad", "goal_min_rad", "goal_max_rad"})
+      refuse(b, key);
+    c.shape_min_rad = -limits->shape_max_abs_rad;
+    c.shape_max_rad = limits->shape_max_abs_rad;
+    c.gain_min_nm_per_rad = limits->gain_min_nm_per_rad;
+    c.gain_max_nm_per_rad = limits->gain_max_nm_per_rad;
+    c.goal_min_rad = limits->goal_min_rad;
+    c.goal_max_rad = limits->goal_max_rad;
+    if (c.gain_min_nm_per_rad < 10.0) {
+      node.fail("bounds", "the motion configuration's kp_min_nm_per_rad is below 10 N m/rad");
+    }
+  } else {
+    std::tie(c.shape_min_rad, c.shape_max_rad) =
+        read_range(b, "shape_rad", {c.shape_min_rad, c.shape_max_rad}, false);
+    std::tie(c.gain_min_nm_per_rad, c.gain_max_nm_per_rad) =
+        read_range(b, "gain_nm_per_rad", {}, true);
+    if (c.gain_min_nm_per_rad < 10.0) {
+      b.fail("gain_nm_per_rad",
+             "K_min must be at least 10 N m/rad (the trajectory service's floor)");
+    }
+    for (const auto& [key, target] :
+         {std::pair<std::string_view, JointVector*>{"goal_min_rad", &c.goal_min_rad},
+          std::pair<std::string_view, JointVector*>{"goal_max_rad", &c.goal_max_rad}}) {
+      if (!b.has(key)) continue;
+      const std::vector<double> v = b.get_list<double>(key, kJoints, kJoints);
+      for (std::size_t j = 0; j < kJoints; ++j) (*target)[static_cast<Eigen::Index>(j)] = v[j];
+    }
   }
   for (std::size_t j = 0; j < kJoints; ++j) {
     const auto jj = static_cast<Eigen::Index>(j);
@@ -119,14 +161,25 @@ PolicyLearnerConfig PolicyLearnerConfig::from_config(const config::Node& node) {
   if (auto cost = node.child_if("cost")) c.cost = CostConfig::from_config(*cost);
   return c;
 }
+}  // namespace
+
+PolicyLearnerConfig PolicyLearnerConfig::from_config(const config::Node& node) {
+  return parse_policy_learner(node, nullptr);
+}
+
+PolicyLearnerConfig PolicyLearnerConfig::from_config(const config::Node& node,
+                                                     const PolicyLimits& limits) {
+  return parse_policy_learner(node, &limits);
+}
 
 Eigen::VectorXd PolicyLearner::control_weights(const PolicyLearnerConfig& c) {
   Eigen::VectorXd r(c.layout.dim());
   for (std::size_t j = 0; j < kJoints; ++j) {
     if (!c.layout.learned[j]) continue;
-    const auto nb = static_cast<Eigen::Index>(c.layout.n_basis);
-    r.segment(c.layout.shape_offset(j), nb).setConstant(c.control_weight_shape);
-    r.segment(c.layout.gain_offset(j), nb).setConstant(c.control_weight_gain);
+    const auto ns = static_cast<Eigen::Index>(c.layout.n_shape());
+    const auto ng = static_cast<Eigen::Index>(c.layout.n_gain());
+    r.segment(c.layout.shape_offset(j), ns).setConstant(c.control_weight_shape);
+    r.segment(c.layout.gain_offset(j), ng).setConstant(c.control_weight_gain);
   }
   return r;
 }
@@ -138,12 +191,14 @@ LearnerOptions PolicyLearner::shape_gain_options(const PolicyLearnerConfig& c,
   o.updater.control_weights = control_weights(c);
   o.updater.basis = TimeBasis{};
   if (a) {
-    const auto nb = static_cast<Eigen::Index>(c.layout.n_basis);
+    const auto ns = static_cast<Eigen::Index>(c.layout.n_shape());
+    const auto ng = static_cast<Eigen::Index>(c.layout.n_gain());
     for (std::size_t j = 0; j < kJoints; ++j) {
       if (!c.layout.learned[j]) continue;
-      if (a->shape[j].cols() != nb || a->gain[j].cols() != nb) {
+      if (a->shape[j].cols() != ns || a->gain[j].cols() != ng) {
         throw std::invalid_argument("policy learner: activations of joint " +
-                                    std::string(kJointNames[j]) + " need n_basis columns");
+                                    std::string(kJointNames[j]) +
+                                    " need n_shape and n_gain columns");
       }
       o.updater.basis.blocks.push_back(BasisBlock{c.layout.shape_offset(j), a->shape[j]});
       o.updater.basis.blocks.push_back(BasisBlock{c.layout.gain_offset(j), a->gain[j]});
@@ -159,13 +214,14 @@ ParameterBounds PolicyLearner::shape_gain_bounds(const PolicyLearnerConfig& c) {
   b.max_resamples = c.max_resamples;
   b.lower.resize(c.layout.dim());
   b.upper.resize(c.layout.dim());
-  const auto nb = static_cast<Eigen::Index>(c.layout.n_basis);
+  const auto ns = static_cast<Eigen::Index>(c.layout.n_shape());
+  const auto ng = static_cast<Eigen::Index>(c.layout.n_gain());
   for (std::size_t j = 0; j < kJoints; ++j) {
     if (!c.layout.learned[j]) continue;
-    b.lower.segment(c.layout.shape_offset(j), nb).setConstant(c.shape_min_rad);
-    b.upper.segment(c.layout.shape_offset(j), nb).setConstant(c.shape_max_rad);
-    b.lower.segment(c.layout.gain_offset(j), nb).setConstant(c.gain_min_nm_per_rad);
-    b.upper.segment(c.layout.gain_offset(j), nb).setConstant(c.gain_max_nm_per_rad);
+    b.lower.segment(c.layout.shape_offset(j), ns).setConstant(c.shape_min_rad);
+    b.upper.segment(c.layout.shape_offset(j), ns).setConstant(c.shape_max_rad);
+    b.lower.segment(c.layout.gain_offset(j), ng).setConstant(c.gain_min_nm_per_rad);
+    b.upper.segment(c.layout.gain_offset(j), ng).setConstant(c.gain_max_nm_per_rad);
   }
   return b;
 }
@@ -191,8 +247,8 @@ namespace {
 void check_config(const PolicyLearnerConfig& c) {
   if (c.layout.learned_count() == 0)
     throw std::invalid_argument("policy learner: no joint learned");
-  if (c.layout.n_basis == 0 || c.layout.n_basis > 64) {
-    throw std::invalid_argument("policy learner: n_basis must be in [1, 64]");
+  if (c.layout.n_basis == 0 || c.layout.n_basis > 64 || c.layout.n_gain_basis > 64) {
+    throw std::invalid_argument("policy learner: n_basis and n_gain_basis must be in [1, 64]");
   }
   if (c.gain_min_nm_per_rad < 10.0 || !(c.gain_min_nm_per_rad < c.gain_max_nm_per_rad)) {
     throw std::invalid_argument("policy learner: gain bounds must satisfy 10 <= K_min < K_max");
@@ -201,7 +257,8 @@ void check_config(const PolicyLearnerConfig& c) {
 
 Distribution initial_shape_gain(const PolicyLearnerConfig& c, const PolicyInit& init) {
   check_config(c);
-  const auto nb = static_cast<Eigen::Index>(c.layout.n_basis);
+  const auto nb = static_cast<Eigen::Index>(c.layout.n_shape());
+  const auto ng = static_cast<Eigen::Index>(c.layout.n_gain());
   Eigen::VectorXd mean(c.layout.dim());
   Eigen::VectorXd scale(c.layout.dim());
   for (std::size_t j = 0; j < kJoints; ++j) {
@@ -211,9 +268,9 @@ Distribution initial_shape_gain(const PolicyLearnerConfig& c, const PolicyInit& 
                                   std::string(kJointNames[j]) + " need n_basis entries");
     }
     mean.segment(c.layout.shape_offset(j), nb) = init.shape_weights[j];
-    mean.segment(c.layout.gain_offset(j), nb).setConstant(c.initial_gain_nm_per_rad);
+    mean.segment(c.layout.gain_offset(j), ng).setConstant(c.initial_gain_nm_per_rad);
     scale.segment(c.layout.shape_offset(j), nb).setConstant(c.shape_exploration_rad);
-    scale.segment(c.layout.gain_offset(j), nb).setConstant(c.gain_exploration_nm_per_rad);
+    scale.segment(c.layout.gain_offset(j), ng).setConstant(c.gain_exploration_nm_per_rad);
   }
   return Distribution::diagonal(mean, c.sigma, scale);
 }
@@ -326,6 +383,8 @@ PolicyProposal PolicyLearner::mean_policy() const {
   out.goal_rad = goal_ ? full_goal(goal_->bounded_mean()) : init_goal_;
   return out;
 }
+
+bool PolicyLearner::withdraw(std::uint64_t id) { return shape_gain_.withdraw(id); }
 
 PolicyTellResult PolicyLearner::tell(std::uint64_t id, std::uint64_t goal_id,
                                      const GaitCycle& cycle) {

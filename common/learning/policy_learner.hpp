@@ -29,18 +29,36 @@
 namespace exo::learning {
 
 /// Where each joint's weights sit in theta: for every learned joint in joint order, its
-/// n_basis shape weights, then its n_basis gain weights.
+/// n_shape() shape weights, then its n_gain() gain weights.
 struct PolicyLayout {
-  std::size_t n_basis = 10;  ///< basis functions per joint (<= 64, the Policy topic's bound)
+  std::size_t n_basis = 10;  ///< shape basis functions per joint (<= 64, the Policy topic's bound)
+  /// Gain basis functions per joint (<= 64); 0 means the same as n_basis. exo_motion's
+  /// shape_basis.count and gain_basis.count differ by default (25 and 10).
+  std::size_t n_gain_basis = 0;
   std::array<bool, kJoints> learned{true, true, true, true};
 
+  std::size_t n_shape() const { return n_basis; }
+  std::size_t n_gain() const { return n_gain_basis == 0 ? n_basis : n_gain_basis; }
   std::size_t learned_count() const;
-  Eigen::Index dim() const;  ///< 2 n_basis learned_count()
+  Eigen::Index dim() const;  ///< (n_shape() + n_gain()) learned_count()
   /// Offset of joint j's shape (gain) weights in theta; -1 when j is not learned.
   Eigen::Index shape_offset(std::size_t joint) const;
   Eigen::Index gain_offset(std::size_t joint) const;
   /// Index of joint j in the goal vector (learned joints only); -1 when j is not learned.
   Eigen::Index goal_index(std::size_t joint) const;
+};
+
+/// Sizes and bounds that come from the trajectory service's configuration (exo_motion's
+/// MotionConfig) when the learner reads them from there instead of its own `bounds:` keys.
+struct PolicyLimits {
+  std::size_t n_shape = 25;             ///< motion shape_basis.count
+  std::size_t n_gain = 10;              ///< motion gain_basis.count
+  double shape_max_abs_rad = 1000.0;    ///< motion bounds.shape_weight_max_abs
+  double gain_min_nm_per_rad = 10.0;    ///< motion gains.kp_min_nm_per_rad
+  double gain_max_nm_per_rad = 300.0;   ///< motion gains.kp_max_nm_per_rad
+  double initial_gain_nm_per_rad = 50;  ///< motion gains.kp_initial_nm_per_rad
+  JointVector goal_min_rad = JointVector::Constant(-1.5708);
+  JointVector goal_max_rad = JointVector::Constant(1.5708);
 };
 
 /// Configuration of the policy learner (the `learning:` block of exo_learner's YAML).
@@ -72,6 +90,11 @@ struct PolicyLearnerConfig {
   /// it must match the trajectory service's limits; K_min below 10 is refused.
   /// Throws config::ConfigError.
   static PolicyLearnerConfig from_config(const config::Node& node);
+  /// As above, but sizes, bounds and the initial gain are taken from `limits` (the trajectory
+  /// service's motion configuration): the keys n_basis, n_gain_basis, initial_gain_nm_per_rad,
+  /// bounds.shape_rad, bounds.gain_nm_per_rad, bounds.goal_min_rad and bounds.goal_max_rad are
+  /// refused (one line naming the key), and `bounds:` is optional. Throws config::ConfigError.
+  static PolicyLearnerConfig from_config(const config::Node& node, const PolicyLimits& limits);
 };
 
 /// Start of the policy: the RMP shape weights and goals the trajectory service starts from.
@@ -129,6 +152,10 @@ class PolicyLearner {
   [[nodiscard]] std::optional<PolicyProposal> propose();
   /// The mean policy (exploration off), inside the bounds.
   PolicyProposal mean_policy() const;
+  /// Forgets an outstanding shape/gain proposal that will never come back (e.g. superseded
+  /// before it ran); the same kind of rollout is proposed again. False if `id` is not
+  /// outstanding. Not counted as a discard.
+  bool withdraw(std::uint64_t id);
   /// Costs a finished cycle with Eq. 26-27 and hands it to the learners.
   [[nodiscard]] PolicyTellResult tell(std::uint64_t id, std::uint64_t goal_id,
                                       const GaitCycle& cycle);

@@ -90,16 +90,17 @@ if(TARGET exo_trajectory AND TARGET exo_gait_phase AND TARGET exo_sim AND TARGET
 endif()
 
 if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND TARGET exo_sim
-   AND TARGET exo_can_io)
+   AND TARGET exo_can_io AND TARGET exo_learner)
   exo_gtest(test_loop_processes SOURCES loop_process_test.cpp
-    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 240)
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 300)
   target_compile_definitions(test_loop_processes PRIVATE
     EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
     EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
     EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
-    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>"
+    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_loop_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
-    exo_impedance)
+    exo_impedance exo_learner)
 endif()
 
 # exo_learner against a fake trajectory service (policies in, cycle records out).

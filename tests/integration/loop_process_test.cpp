@@ -61,10 +61,18 @@ struct Rig {
     const std::string deployed = std::string(EXO_SOURCE_DIR) + "/deploy/config/";
     const std::string dds = "dds: {transport: shm, domain_id: " + std::to_string(domain) + "}\n";
     auto without_dds = [](const std::string& text) {
+      // Drops the top-level `dds:` entry, in flow or block style (its indented lines).
       std::string out, line;
       std::istringstream in(text);
+      bool in_dds = false;
       while (std::getline(in, line)) {
-        if (line.rfind("dds:", 0) != 0) out += line + "\n";
+        if (line.rfind("dds:", 0) == 0) {
+          in_dds = true;
+          continue;
+        }
+        if (in_dds && !line.empty() && (line[0] == ' ' || line[0] == '#')) continue;
+        in_dds = false;
+        out += line + "\n";
       }
       return out;
     };
@@ -105,7 +113,23 @@ struct Rig {
     std::ofstream(dir + "/config/trajectory.yaml") << dds << tr;
     std::ofstream(dir + "/config/impedance.yaml")
         << dds << without_dds(read_file(deployed + "impedance.yaml"));
+    // The deployed learner: its motion section and start policy from this rig's trajectory
+    // file, checkpoint and progress in the rig's directory.
+    std::string ln = without_dds(read_file(deployed + "learner.yaml"));
+    auto replace_value = [&ln](const std::string& key, const std::string& value) {
+      const std::size_t at = ln.find(key + ":");
+      if (at == std::string::npos) return;
+      const std::size_t end = ln.find('\n', at);
+      ln.replace(at, end - at, key + ": " + value);
+    };
+    replace_value("motion_file", dir + "/config/trajectory.yaml");
+    replace_value("checkpoint_file", dir + "/learner_checkpoint.txt");
+    replace_value("progress_file", progress());
+    std::ofstream(dir + "/config/learner.yaml") << "dds: {transport: shm, domain_id: " << domain
+                                                << ", qos: {records: {history_depth: 256}}}\n"
+                                                << ln;
   }
+  std::string progress() const { return dir + "/learner_progress.jsonl"; }
   ~Rig() {
     if (std::getenv("EXO_KEEP_TEST_DIR") == nullptr) std::system(("rm -rf " + dir).c_str());
   }
@@ -149,8 +173,9 @@ struct Observer {
 };
 
 struct Seen {
-  std::map<std::uint64_t, std::int64_t> frames;   // seq -> stamp
-  std::map<std::uint64_t, std::int64_t> desired;  // seq -> stamp
+  std::map<std::uint64_t, std::int64_t> frames;           // seq -> stamp
+  std::map<std::uint64_t, std::int64_t> desired;          // seq -> stamp
+  std::map<std::uint64_t, std::uint32_t> desired_policy;  // seq -> right leg's policy id
   struct Command {
     std::int64_t stamp = 0;
     exo::ControlMode mode = exo::MODE_ZERO_TORQUE;
@@ -167,7 +192,10 @@ void drain(Observer& o, Seen& s) {
   exo::JointCommand c;
   exo::ServiceStatus st;
   while (o.frames->take(f)) s.frames[f.seq()] = f.source_stamp_ns();
-  while (o.desired->take(d)) s.desired[d.seq()] = d.source_stamp_ns();
+  while (o.desired->take(d)) {
+    s.desired[d.seq()] = d.source_stamp_ns();
+    s.desired_policy[d.seq()] = d.policy_id()[0];
+  }
   while (o.commands->take(c)) {
     if (s.commands.count(c.seq()) != 0) ++s.duplicate_commands;
     s.commands[c.seq()] = Seen::Command{c.source_stamp_ns(), c.mode(), rt::now_ns()};
@@ -380,5 +408,81 @@ TEST(LoopProcesses, FiveProcessesRun30sWithMatchingSeqThenHoldAndSafeStateOnKill
   EXPECT_LE(safe_sync - kill_sync, 10.0);
 }
 
+double json_number(const std::string& line, const std::string& key) {
+  const std::size_t at = line.find("\"" + key + "\":");
+  if (at == std::string::npos) return std::nan("");
+  return std::stod(line.substr(at + key.size() + 3));
+}
+
+// The README's main command in a test: the five real-time processes and exo_learner on one
+// host. The learner completes updates on both legs, its policies run (DesiredTrajectory carries
+// them), and the cost of the rollouts falls (first three updates of each leg against the last
+// three); the real-time loop keeps going meanwhile.
+TEST(LoopProcesses, LearnerOnTheSameHostCompletesUpdatesAndTheCostFalls) {
+  Rig rig;
+  Process sim = rig.start(EXO_SIM_BIN, "sim");
+  Process io = rig.start(EXO_CAN_IO_BIN, "can_io");
+  Process gp = rig.start(EXO_GAIT_PHASE_BIN, "gait_phase");
+  Process tr = rig.start(EXO_TRAJECTORY_BIN, "trajectory");
+  Process imp = rig.start(EXO_IMPEDANCE_BIN, "impedance");
+  Process ln = rig.start(EXO_LEARNER_BIN, "learner");
+  Observer obs(rig.domain);
+  Seen s;
+
+  // About 9 s per update and leg (6 rollouts and the mean, one gait cycle each): 10 each.
+  std::vector<std::string> updates;
+  std::array<std::vector<double>, 2> batch_cost;
+  bool learner_policy_ran = false;
+  const std::int64_t until = rt::now_ns() + 150'000'000'000;
+  while (rt::now_ns() < until) {
+    run_for(obs, s, 1s);
+    for (const auto& [seq, d] : s.desired_policy) learner_policy_ran = learner_policy_ran || d != 0;
+    s.desired_policy.clear();
+    updates.clear();
+    std::ifstream in(rig.progress());
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.find("\"update\"") != std::string::npos) updates.push_back(line);
+    }
+    batch_cost = {};
+    for (const std::string& u : updates) {
+      const std::size_t leg = u.find("\"leg\":\"left\"") != std::string::npos ? 1 : 0;
+      batch_cost[leg].push_back(json_number(u, "batch_cost"));
+    }
+    if (batch_cost[0].size() >= 10 && batch_cost[1].size() >= 10) break;
+    ASSERT_TRUE(ln.running()) << rig.log("learner");
+  }
+  ASSERT_GE(batch_cost[0].size(), 8u) << "too few updates of the right leg; log:\n"
+                                      << rig.log("learner");
+  ASSERT_GE(batch_cost[1].size(), 8u) << "too few updates of the left leg";
+  EXPECT_TRUE(learner_policy_ran) << "no DesiredTrajectory ran a learner policy";
+  // The trend of the rollout cost (least-squares line over all updates of the leg): one update
+  // is a handful of gait cycles of a walking simulated pilot, so single values are noisy.
+  for (std::size_t leg = 0; leg < 2; ++leg) {
+    const std::vector<double>& c = batch_cost[leg];
+    const auto n = static_cast<double>(c.size());
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const auto x = static_cast<double>(i);
+      sx += x;
+      sy += c[i];
+      sxx += x * x;
+      sxy += x * c[i];
+    }
+    const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    const double start = (sy - slope * sx) / n;
+    const double end = start + slope * (n - 1);
+    std::printf(
+        "%s leg: %zu updates, rollout cost trend %.3f -> %.3f (x%.3f), first %.3f last %.3f\n",
+        leg == 0 ? "right" : "left", c.size(), start, end, end / start, c.front(), c.back());
+    EXPECT_LT(end, 0.97 * start) << "the cost did not fall";
+  }
+  // Learning did not disturb the loop: exo_can_io operational, commands for the frames.
+  ASSERT_NE(s.status.count("exo_can_io"), 0u);
+  EXPECT_EQ(s.status.at("exo_can_io").state(), exo::STATE_ACTIVE);
+  ASSERT_NE(s.status.count("exo_learner"), 0u);
+  ln.kill(SIGTERM);
+  EXPECT_EQ(ln.wait(10s), 0);
+}
 }  // namespace
 }  // namespace exo

@@ -139,6 +139,8 @@ const char* to_string(LbfgsStop reason) noexcept {
       return "line search found no decrease";
     case LbfgsStop::kNotFinite:
       return "objective not finite at the start";
+    case LbfgsStop::kCancelled:
+      return "cancelled";
   }
   return "?";
 }
@@ -169,6 +171,10 @@ LbfgsResult lbfgs_minimize(const LbfgsObjective& fun, Eigen::VectorXd x0, const 
   LineSearch search(fun, opt, res.evaluations);
 
   while (true) {
+    if (opt.cancel != nullptr && opt.cancel->load(std::memory_order_relaxed)) {
+      res.reason = LbfgsStop::kCancelled;
+      return res;
+    }
     if (res.iterations >= opt.max_iterations) {
       res.reason = LbfgsStop::kMaxIterations;
       return res;

@@ -9,6 +9,7 @@
 /// and the curvature pair is skipped unless s^T y > 0, so the inverse-Hessian model stays
 /// positive definite. Used off the real-time path only (allocates).
 
+#include <atomic>
 #include <functional>
 #include <vector>
 
@@ -26,6 +27,9 @@ struct LbfgsOptions {
   double wolfe_c1 = 1e-4;             ///< sufficient decrease
   double wolfe_c2 = 0.9;              ///< curvature (strong Wolfe)
   int max_line_search = 25;           ///< evaluations per line search
+  /// When set and true, the run stops before its next iteration (kCancelled): lets the owner of
+  /// a training thread shut down without waiting for a long optimisation. Not owned.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 /// Why the minimiser stopped.
@@ -36,6 +40,7 @@ enum class LbfgsStop {
   kMaxEvaluations,
   kLineSearchFailed,  ///< no decrease along the search direction (at a numerical minimum)
   kNotFinite,         ///< the starting point has no finite value/gradient
+  kCancelled,         ///< LbfgsOptions::cancel was set
 };
 
 /// Result of a run.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+
 #include <cmath>
 #include <limits>
 
@@ -116,6 +118,24 @@ TEST(Lbfgs, ReportsANonFiniteStart) {
   const LbfgsResult r = lbfgs_minimize(f, Eigen::VectorXd::Ones(3), {});
   EXPECT_EQ(r.reason, LbfgsStop::kNotFinite);
   EXPECT_EQ(r.iterations, 0);
+}
+
+TEST(Lbfgs, StopsAtTheNextIterationWhenCancelled) {
+  // Cancelled after the 5th evaluation: Rosenbrock from the classic start needs about 35.
+  std::atomic<bool> cancel{false};
+  int evaluations = 0;
+  const LbfgsObjective f = [&](const Eigen::VectorXd& x, Eigen::VectorXd& g) {
+    if (++evaluations == 5) cancel.store(true);
+    return rosenbrock(x, g);
+  };
+  LbfgsOptions opt;
+  opt.cancel = &cancel;
+  Eigen::VectorXd x0(2);
+  x0 << -1.2, 1.0;
+  const LbfgsResult r = lbfgs_minimize(f, x0, opt);
+  EXPECT_EQ(r.reason, LbfgsStop::kCancelled);
+  EXPECT_LT(r.evaluations, 5 + opt.max_line_search);
+  EXPECT_GT((r.x - Eigen::Vector2d(1.0, 1.0)).norm(), 1e-3) << "it ran to the end";
 }
 
 }  // namespace
