@@ -41,6 +41,7 @@ declare -A PIDS=()
 missing=()
 stop_all() {
   local why=$1
+  [[ -n "${FOLLOW_PID:-}" ]] && kill "$FOLLOW_PID" 2>/dev/null
   echo "launch: stopping ($why)"
   # Reverse start order: the controller goes before the drives' I/O, which goes last but one,
   # so exo_can_io sees its command stream end and puts the drives in their safe state.
@@ -88,6 +89,16 @@ if ((${#PIDS[@]} == 0)); then
   echo "launch: what exists today: the foundation (IDL types, DDS layer, service skeleton);"
   echo "launch: run deploy/test.sh to build and test it, build/bench/bench_dds_latency for figures."
   exit 0
+fi
+
+# The learner's progress (one line per update: cost, sigma, exploration) on this terminal.
+FOLLOW_PID=""
+if [[ -n "${PIDS[exo_learner]:-}" ]]; then
+  echo "launch: learning online; progress (also in $LOG_DIR/exo_learner.log):"
+  # $! is tail's pid: killing it ends grep and sed with it (EOF on their pipe).
+  tail -n +1 -F "$LOG_DIR/exo_learner.log" 2>/dev/null \
+    > >(grep --line-buffered "event=update " | sed -u 's/.* event=update /  learner: /') &
+  FOLLOW_PID=$!
 fi
 
 start=$(date +%s)

@@ -64,13 +64,15 @@ run_transport() {
   sleep "$WARMUP"
   declare -A pid0 t0
   for s in "${SERVICES[@]}"; do
-    pid0[$s]=$(pgrep -f "$BUILD/bin/$s --config $deploy" | head -1)
+    # The pid the launcher started (its "active (pid N," line).
+    pid0[$s]=$(sed -n "s/^launch: $s active (pid \([0-9]*\),.*/\1/p" "$logs/launch.out" | head -1)
     t0[$s]=$(cpu_ticks "${pid0[$s]:-0}")
   done
   sleep "$SECONDS_TO_MEASURE"
   local cpu_line=""
   for s in "${SERVICES[@]}"; do
     local t1; t1=$(cpu_ticks "${pid0[$s]:-0}")
+    if [[ -z "${pid0[$s]:-}" || "$t1" == 0 ]]; then cpu_line+="$s ?  "; continue; fi
     cpu_line+=$(awk -v a="${t0[$s]}" -v b="$t1" -v hz="$CLK_TCK" -v sec="$SECONDS_TO_MEASURE" -v n="$s" \
       'BEGIN {printf "%s %.1f%%  ", n, 100 * (b - a) / hz / sec}')
   done
