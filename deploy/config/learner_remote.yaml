@@ -1,14 +1,15 @@
 # exo_learner on a host other than the real-time services (docs/learning.md, "exo_learner on
 # another host"). Start it with:  exo_learner --config deploy/config/learner_remote.yaml
 #
-# Transport: UDP only (no shared memory across hosts). Discovery, pick one:
-#  - multicast on a shared LAN: nothing more to set;
-#  - unicast peers: initial_peers: ["<rt-host-ip>"] (and the RT host's bridge participant lists
-#    this host), or the profiles in deploy/dds/learner_link.xml;
-#  - a Fast DDS Discovery Server (package fastdds-tools): on one host run
-#      fastdds discovery -i 0 -l <server-ip> -p 11811        (fast-discovery-server underneath)
-#    and give every participant, here and on the RT host, dds: {discovery_server: "<server-ip>:11811"}.
-#    Clients of a server and participants using simple discovery do not see each other.
+# Transport: UDP only (no shared memory across hosts). On the RT host, exo_trajectory and
+# exo_gait_phase talk to this learner through a second participant of their own:
+#   learner_dds: {transport: udp, udp_interfaces: ["<rt-host-ip>"], initial_peers: ["<this host>"]}
+# in their config files (their real-time topics stay on dds: {transport: shm}); here:
+#   initial_peers: ["<rt-host-ip>"]
+# (docs/architecture.md, "Learner on another host"; tested in two network namespaces). A Fast DDS
+# Discovery Server (fastdds-tools: fast-discovery-server -i 0 -l <ip> -p 11811, then
+# discovery_server: "<ip>:11811" here and in both learner_dds sections) is the intended option
+# for larger networks; its test is disabled: it did not work yet.
 # The motion section must be the RT host's trajectory.yaml motion section: copy the file
 # beside this one (motion_file is relative to this file).
 
@@ -25,7 +26,7 @@ learner:
   progress_file: /var/tmp/exo_learner/progress.jsonl
   learning:
     joints: [right_hip, right_knee, left_hip, left_knee]
-    shape_gain: {algorithm: efficient_pi2_cmaes, rollouts_per_update: 10}
+    shape_gain: {algorithm: efficient_pi2_cmaes, rollouts_per_update: 6}
     goal: {algorithm: efficient_pi2_cmaes, rollouts_per_update: 5}
     cost:
       joints: leg

@@ -34,6 +34,9 @@ GaitPhaseConfig GaitPhaseConfig::from_config(const config::Node& root) {
   c.features = spgp::FeatureSet::from_config(n);
   c.fallback_variance_rad2 =
       n.get_or_in("fallback_variance_rad2", c.fallback_variance_rad2, 1e-6, 100.0);
+  if (auto l = root.child_if("learner_dds")) {
+    c.learner_dds = dds::DdsConfig::from_config(*l, "exo_gait_phase_learner_link");
+  }
   return c;
 }
 
@@ -96,8 +99,13 @@ void GaitPhaseService::configure(service::Context& ctx) {
       *ctx.participant, dds::topics::kGaitPhase, dds::TopicClass::kRealTime, *ctx.publisher);
   intent_writer_ = std::make_unique<dds::RtWriter<exo::IntentEstimatePubSubType>>(
       *ctx.participant, dds::topics::kIntentEstimate, dds::TopicClass::kRealTime, *ctx.publisher);
+  if (config_.learner_dds) {
+    learner_participant_ = std::make_unique<dds::Participant>(*config_.learner_dds);
+    logger_->info("event=learner_link {}", learner_participant_->describe());
+  }
   model_reader_ = std::make_unique<dds::Reader<exo::IntentModelPubSubType>>(
-      *ctx.participant, dds::topics::kIntentModel, dds::TopicClass::kState);
+      learner_participant_ ? *learner_participant_ : *ctx.participant, dds::topics::kIntentModel,
+      dds::TopicClass::kState);
   status_->watch(frame_reader_->counters());
   status_->watch(phase_writer_->counters());
   status_->watch(intent_writer_->counters());
@@ -285,6 +293,7 @@ void GaitPhaseService::shutdown() noexcept {
   intent_writer_.reset();
   phase_writer_.reset();
   frame_reader_.reset();
+  learner_participant_.reset();
 }
 
 }  // namespace exo::gait_phase

@@ -44,6 +44,9 @@ struct GaitPhaseConfig {
       estimator;              ///< coupling, reset, frequency, contacts, events, amplitude
   spgp::FeatureSet features;  ///< SPGP input features; an IntentModel must match D
   double fallback_variance_rad2 = 0.25;  ///< variance reported with the fallback q [rad^2]
+  /// `learner_dds:` (same keys as `dds:`): a second participant for IntentModel from a learner
+  /// on another host (e.g. UDP); absent: IntentModel on the `dds:` participant.
+  std::optional<dds::DdsConfig> learner_dds;
 
   /// Reads `gait_phase:` (optional; every key has a default). Throws config::ConfigError.
   static GaitPhaseConfig from_config(const config::Node& root);
@@ -83,6 +86,7 @@ class GaitPhaseService final : public service::Service {
   logging::RtLog* rt_log_ = nullptr;
 
   std::unique_ptr<gait::PhaseEstimator> estimator_;
+  std::unique_ptr<dds::Participant> learner_participant_;  // with `learner_dds:` only
   std::unique_ptr<dds::RtReader<exo::SensorFramePubSubType>> frame_reader_;
   std::unique_ptr<dds::RtWriter<exo::GaitPhasePubSubType>> phase_writer_;
   std::unique_ptr<dds::RtWriter<exo::IntentEstimatePubSubType>> intent_writer_;

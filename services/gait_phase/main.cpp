@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
       "                                         prev_velocity, partner_cuff_force); an\n"
       "                                         IntentModel must have input_dim = their count\n"
       "    fallback_variance_rad2: 0.25   variance reported with the fallback intent [rad^2]\n"
+      "  learner_dds: {...}   keys as dds: a second participant for IntentModel (e.g. UDP from a\n"
+      "                       learner on another host); absent: IntentModel on dds:\n"
       "  An IntentModel is rejected (counter models_rejected, one log line with the reason; the\n"
       "  model in use stays) when model_id is 0, num_inducing is outside 1..100, input_dim\n"
       "  differs from the feature count, a field has the wrong size, a value is not finite, a\n"

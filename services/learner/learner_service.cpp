@@ -8,6 +8,8 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "samples.hpp"
+
 namespace exo::learner {
 
 namespace {
@@ -36,10 +38,6 @@ void make_parent_dirs(const std::string& path) {
   }
 }
 
-std::vector<double> to_vector(const motion::BasisVector& v) {
-  return std::vector<double>(v.data(), v.data() + v.size());
-}
-
 }  // namespace
 
 RecordInput to_record_input(const exo::CycleRecord& s) {
@@ -64,23 +62,6 @@ RecordInput to_record_input(const exo::CycleRecord& s) {
     }
   }
   return in;
-}
-
-void to_sample(const motion::Policy& p, exo::Policy& out) {
-  out.policy_id(p.policy_id);
-  out.rollout_id(p.rollout_id);
-  out.update_count(p.update_count);
-  out.exploring(p.exploring);
-  for (std::size_t j = 0; j < kJoints; ++j) {
-    const motion::JointPolicy& src = p.joints[j];
-    exo::JointPolicy& dst = out.joints()[j];
-    dst.shape_weights(to_vector(src.shape_weights));
-    dst.gain_weights(to_vector(src.gain_weights));
-    dst.goal_rad(src.goal_rad);
-    dst.shape_noise(to_vector(src.shape_noise));
-    dst.gain_noise(to_vector(src.gain_noise));
-    dst.goal_noise_rad(src.goal_noise_rad);
-  }
 }
 
 void to_sample(const std::array<spgp::Model, kJoints>& models, std::uint32_t model_id,
@@ -229,7 +210,7 @@ std::int64_t LearnerService::update(std::int64_t) noexcept { return -1; }
 
 void LearnerService::publish_policy(const std::optional<motion::Policy>& policy) {
   if (!policy) return;
-  to_sample(*policy, policy_sample_);
+  trajectory::to_policy_sample(*policy, policy_sample_);  // exo_trajectory's own conversion
   (void)policy_writer_->write(policy_sample_);
 }
 

@@ -108,6 +108,9 @@ TrajectoryConfig TrajectoryConfig::from_config(const config::Node& root,
       if (!profile.empty()) c.default_profile = config::resolve_path(*d, profile);
     }
   }
+  if (auto l = root.child_if("learner_dds")) {
+    c.learner_dds = dds::DdsConfig::from_config(*l, "exo_trajectory_learner_link");
+  }
   if (auto it = options.find("pilot"); it != options.end()) {
     if (!valid_pilot_name(it->second)) {
       throw config::ConfigError(
@@ -317,9 +320,15 @@ void TrajectoryService::configure(service::Context& ctx) {
   desired_writer_ = std::make_unique<dds::RtWriter<exo::DesiredTrajectoryPubSubType>>(
       *ctx.participant, dds::topics::kDesiredTrajectory, dds::TopicClass::kRealTime,
       *ctx.publisher);
-  records_ = std::make_unique<CycleRecordQueue>(*ctx.participant, *ctx.publisher);
+  // The learner's topics: on their own participant when `learner_dds:` is given.
+  if (config_.learner_dds) {
+    learner_participant_ = std::make_unique<dds::Participant>(*config_.learner_dds);
+    logger_->info("event=learner_link {}", learner_participant_->describe());
+  }
+  dds::Participant& learner_side = learner_participant_ ? *learner_participant_ : *ctx.participant;
+  records_ = std::make_unique<CycleRecordQueue>(learner_side, record_publisher_);
   policy_reader_ = std::make_unique<dds::Reader<exo::PolicyPubSubType>>(
-      *ctx.participant, dds::topics::kPolicy, dds::TopicClass::kState, ctx.wakeup);
+      learner_side, dds::topics::kPolicy, dds::TopicClass::kState, ctx.wakeup);
   policy_reader_->set_sink(inbox_.get());
 
   status_->watch(frame_reader_->counters());
@@ -369,6 +378,11 @@ void TrajectoryService::configure(service::Context& ctx) {
       config_.motion.recorder.points);
   status_->set_state(service::State::kConfigured);
   status_->set_message("waiting for GaitPhase; " + start_note_);
+}
+
+void TrajectoryService::activate() {
+  // After the runner's main thread has dropped back to SCHED_OTHER: an ordinary thread.
+  record_publisher_.start();
 }
 
 service::LoopSpec TrajectoryService::loop_spec() const {
@@ -549,11 +563,13 @@ void TrajectoryService::report() {
 void TrajectoryService::shutdown() noexcept {
   if (policy_reader_) policy_reader_->set_sink(nullptr);
   policy_reader_.reset();
+  record_publisher_.stop();  // writes what is still queued
   records_.reset();
   desired_writer_.reset();
   phase_reader_.reset();
   intent_reader_.reset();
   frame_reader_.reset();
+  learner_participant_.reset();
 }
 
 }  // namespace exo::trajectory

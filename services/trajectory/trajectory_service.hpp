@@ -56,6 +56,10 @@ struct TrajectoryConfig {
   std::string policy_dir;           ///< where <pilot>.policy lives; "" = no persistence
   std::string default_policy_file;  ///< a policy file to start from; "" = imitation
   std::string default_profile;      ///< gait profile imitated for the default; "" = flat
+  /// `learner_dds:` (same keys as `dds:`): a second participant for the learner's topics
+  /// (Policy in, CycleRecord out), e.g. UDP to a learner on another host while the real-time
+  /// topics stay on the shared-memory participant. Absent: the learner's topics use `dds:`.
+  std::optional<dds::DdsConfig> learner_dds;
   /// Reads both sections (every key optional). `options` may carry "pilot" (command line).
   /// Throws config::ConfigError naming the key.
   static TrajectoryConfig from_config(const config::Node& root,
@@ -143,6 +147,8 @@ class TrajectoryService final : public service::Service {
                    const std::map<std::string, std::string>& options) override;
   void configure(service::Context& ctx) override;
   service::LoopSpec loop_spec() const override;
+  /// Starts the CycleRecord writer thread.
+  void activate() override;
   /// Real-time: offers queued policies, then processes every queued GaitPhase.
   std::int64_t update(std::int64_t now_ns) noexcept override;
   /// Status thread: persists the accepted mean policy, sets the status message.
@@ -163,6 +169,12 @@ class TrajectoryService final : public service::Service {
   std::string start_note_;  // where the start-up policy came from (status message)
 
   std::unique_ptr<motion::TrajectoryGenerator> generator_;
+  std::unique_ptr<dds::Participant> learner_participant_;  // with `learner_dds:` only
+  // CycleRecords are written on their own ordinary thread, not on the real-time publisher
+  // thread that writes DesiredTrajectory: a reliable write towards a learner whose link is slow
+  // or down must never delay the real-time topic (the learner link test measured a 755 ms gap
+  // in the loop when they shared one thread).
+  dds::PublisherThread record_publisher_;
   std::unique_ptr<PolicyInbox> inbox_;
   std::unique_ptr<dds::Reader<exo::PolicyPubSubType>> policy_reader_;
   std::unique_ptr<dds::RtReader<exo::SensorFramePubSubType>> frame_reader_;

@@ -116,3 +116,21 @@ if(TARGET exo_learner AND TARGET exo_learner_core)
     EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>" FAKE_TRAJECTORY_BIN="$<TARGET_FILE:fake_trajectory>")
   add_dependencies(test_learner_processes exo_learner fake_trajectory)
 endif()
+
+# exo_learner in a second network namespace (veth pair) against sim + the real-time services:
+# learning across the link, the loop riding out a link outage, learning resuming; the same with
+# a Fast DDS Discovery Server. Needs root (skips otherwise). The timeout includes up to 8 minutes
+# of waiting for another closed loop on this machine to finish.
+if(TARGET exo_learner AND TARGET exo_impedance AND TARGET exo_trajectory
+   AND TARGET exo_gait_phase AND TARGET exo_sim AND TARGET exo_can_io)
+  exo_gtest(test_learner_netns SOURCES learner_netns_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 700)
+  target_compile_definitions(test_learner_netns PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>"
+    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_learner_netns exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance exo_learner)
+endif()

@@ -68,6 +68,7 @@ TEST(TrajectoryServiceUpdate, AllocatesNothingOverGaitCyclesPolicySwitchesAndRec
   ctx.publisher = &publisher;
   service.configure(ctx);
   publisher.start();
+  service.activate();  // the CycleRecord writer thread
 
   dds::DdsConfig tc = dc;
   tc.participant_name = "tester";
