@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
   motion::TrajectoryGenerator generator(traj_config.motion, start.policy);
 
   config::Document imp_doc = config::Document::load_file(cfg + "impedance.yaml");
-  control::Controller controller(control::ControlConfig::from_config(imp_doc.root().child("control")));
+  control::Controller controller(
+      control::ControlConfig::from_config(imp_doc.root().child("control")));
 
   constexpr double kDt = 0.001;
   const auto cycles = static_cast<std::uint64_t>(seconds / kDt);
@@ -127,12 +128,13 @@ int main(int argc, char** argv) {
       static_cast<double>(chain.quantile_ns(0.99)) / 1e3,
       static_cast<double>(chain.quantile_ns(0.999)) / 1e3,
       static_cast<double>(chain.max_ns()) / 1e3);
-  std::printf("RESULT inprocess_p50_us=%.3f inprocess_p99_us=%.3f inprocess_p999_us=%.3f "
-              "inprocess_max_us=%.3f tracking_rms_rad=%.4f\n",
-              static_cast<double>(chain.quantile_ns(0.5)) / 1e3,
-              static_cast<double>(chain.quantile_ns(0.99)) / 1e3,
-              static_cast<double>(chain.quantile_ns(0.999)) / 1e3,
-              static_cast<double>(chain.max_ns()) / 1e3,
-              err_n > 0 ? std::sqrt(sq_err / (4.0 * static_cast<double>(err_n))) : 0.0);
+  std::printf(
+      "RESULT inprocess_p50_us=%.3f inprocess_p99_us=%.3f inprocess_p999_us=%.3f "
+      "inprocess_max_us=%.3f tracking_rms_rad=%.4f\n",
+      static_cast<double>(chain.quantile_ns(0.5)) / 1e3,
+      static_cast<double>(chain.quantile_ns(0.99)) / 1e3,
+      static_cast<double>(chain.quantile_ns(0.999)) / 1e3,
+      static_cast<double>(chain.max_ns()) / 1e3,
+      err_n > 0 ? std::sqrt(sq_err / (4.0 * static_cast<double>(err_n))) : 0.0);
   return 0;
 }
