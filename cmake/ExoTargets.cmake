@@ -41,6 +41,11 @@ function(exo_gtest name)
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
   endif()
+  # exo_unit_tests (tests/CMakeLists.txt) builds only these: the sanitizer stage of
+  # deploy/test.sh runs the unit tests and need not compile services and process tests.
+  if("unit" IN_LIST ARG_LABELS)
+    set_property(GLOBAL APPEND PROPERTY EXO_UNIT_TEST_TARGETS ${name})
+  endif()
   gtest_discover_tests(${name}
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
     EXTRA_ARGS --gtest_color=no

@@ -34,7 +34,8 @@ cleanup_shm
 if [[ "${EXO_SKIP_SANITIZE:-0}" != "1" ]]; then
   echo "== sanitizer build (ASan + UBSan), unit tests"
   configure "$ROOT/build-sanitize" -DEXO_SANITIZE=ON -DEXO_BUILD_BENCH=OFF
-  cmake --build "$ROOT/build-sanitize" -j "$JOBS"
+  # Only what the unit tests need (the services and the process tests are not run here).
+  cmake --build "$ROOT/build-sanitize" -j "$JOBS" --target exo_unit_tests
   # new_delete_type_mismatch=0: Fast DDS 2.9 itself (RTPSReader's destructor, not our code)
   # trips it. The kill -9 test of the policy file is left out here: under ASan its writer child
   # is too slow to finish a write between the kills; it runs in the normal build above.

@@ -7,6 +7,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "exo_types/register_type_objects.h"
@@ -36,6 +37,14 @@ void apply_transports(const DdsConfig& c, fdds::DomainParticipantQos& qos) {
   if (c.transport == Transport::kUdp || c.transport == Transport::kBoth) {
     auto udp = std::make_shared<UDPv4TransportDescriptor>();
     udp->interfaceWhiteList = c.udp_interfaces;
+    // A whitelisted participant on the discovery server's own host reaches the server through
+    // loopback (Fast DDS 2.9 sends to a local address over lo): without lo in the whitelist it
+    // never discovers anything (measured in two namespaces, docs/architecture.md).
+    if (!c.udp_interfaces.empty() && !c.discovery_server.empty() &&
+        std::find(c.udp_interfaces.begin(), c.udp_interfaces.end(), "127.0.0.1") ==
+            c.udp_interfaces.end()) {
+      udp->interfaceWhiteList.emplace_back("127.0.0.1");
+    }
     t.user_transports.push_back(udp);
   }
 }
@@ -117,6 +126,13 @@ fdds::Topic* Participant::topic(const std::string& name, const fdds::TypeSupport
     return static_cast<fdds::Topic*>(existing);
   }
   if (participant_->find_type(type.get_type_name()).empty()) {
+    // Discovery data carries the type's identifiers only, not the whole TypeObject: a Fast DDS
+    // 2.9 participant that does not know our types (fast-discovery-server, a generic tool)
+    // crashes building a dynamic type from a TypeObject with nested sequences (SIGSEGV in
+    // TypeObjectFactory, seen with fast-discovery-server; docs/architecture.md). Tools fetch
+    // the TypeObjects through the TypeLookup service instead.
+    type->auto_fill_type_object(false);
+    type->auto_fill_type_information(true);
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw std::runtime_error("cannot register DDS type " + type.get_type_name());
     }

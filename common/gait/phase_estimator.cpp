@@ -249,6 +249,8 @@ void PhaseEstimator::on_heel_strike(std::size_t leg, std::int64_t edge_ns,
       ++counters_.rejected_periods;
       return;
     }
+    // One stride of this foot spans exactly one heel strike of the other (walking alternates).
+    const bool one_stride = f.other_strikes == 1;
     if (f.stride_valid && f.misses == 0) {
       if (period_s > config_.max_period_s) {
         ++counters_.rejected_periods;
@@ -261,8 +263,14 @@ void PhaseEstimator::on_heel_strike(std::size_t leg, std::int64_t edge_ns,
           omega_ += config_.frequency_gain * (measured - omega_);  // Eq. 15
         }
       }
+    } else if (f.stride_valid && one_stride && period_s <= config_.max_period_s) {
+      // Overdue yet a single stride: omega was too high (see the header). Take the measurement.
+      omega_ = kTwoPi / period_s;
+      first_measurement_ = false;
     }
   }
+  f.other_strikes = 0;
+  feet_[leg == 0 ? 1 : 0].other_strikes += 1;
   f.has_last = true;
   f.last_hs_ns = edge_ns;
   f.stride_valid = true;
@@ -320,6 +328,7 @@ void PhaseEstimator::enter_standing() noexcept {
     f.stride_valid = false;
     f.lifted = false;
     f.misses = 0;
+    f.other_strikes = 0;
   }
 }
 

@@ -32,7 +32,11 @@
 ///  * missed heel strike: a foot that has lifted off (heel or toe opened) since its last heel
 ///    strike and is overdue by `events.miss_tolerance` times the stride period is counted as
 ///    missed; the estimator keeps free-running on omega, state becomes `lost` until that foot
-///    strikes again, and the stride spanning the miss is not used for Eq. 15.
+///    strikes again, and the stride spanning the miss is not used for Eq. 15 - unless the other
+///    foot struck exactly once in between: then it was one stride, longer than omega predicted
+///    (the pilot slowed down by more than the tolerance, or omega started too high), the misses
+///    were false alarms, and the measured period replaces omega outright. Without this the
+///    estimator could never leave `lost`: every stride overdue, so never measured.
 ///  * standing: no accepted heel strike for `events.stop_timeout_s`. The amplitude target r0
 ///    becomes 0, so r decays by Eq. 19, and the phase speed decays with time constant
 ///    `amplitude.standing_phase_decay_s` (phase comes to rest; nothing jumps). `omega_rad_s`
@@ -158,6 +162,7 @@ class PhaseEstimator {
     bool stride_valid = false;    // the next stride may be measured (no stop in between)
     bool lifted = false;          // heel or toe opened since the last heel strike
     int misses = 0;               // misses counted since the last heel strike
+    int other_strikes = 0;        // the other foot's accepted heel strikes since this one's last
   };
 
   void integrate(double dt_s) noexcept;

@@ -81,4 +81,20 @@ RtApplyReport apply_rt_settings(const RtSettings& settings) {
   return report;
 }
 
+ScopedSchedOther::ScopedSchedOther() noexcept {
+  sched_param p{};
+  if (pthread_getschedparam(pthread_self(), &policy_, &p) != 0) return;
+  priority_ = p.sched_priority;
+  if (policy_ == SCHED_OTHER) return;
+  sched_param other{};
+  changed_ = pthread_setschedparam(pthread_self(), SCHED_OTHER, &other) == 0;
+}
+
+ScopedSchedOther::~ScopedSchedOther() {
+  if (!changed_) return;
+  sched_param p{};
+  p.sched_priority = priority_;
+  (void)pthread_setschedparam(pthread_self(), policy_, &p);
+}
+
 }  // namespace exo::rt

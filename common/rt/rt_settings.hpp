@@ -39,4 +39,21 @@ struct RtApplyReport {
 /// Applies the settings to the calling thread (and mlockall to the process).
 RtApplyReport apply_rt_settings(const RtSettings& settings);
 
+/// Runs the calling thread SCHED_OTHER for its lifetime and restores the previous policy and
+/// priority afterwards. Threads created meanwhile inherit SCHED_OTHER: a DDS participant for
+/// non-real-time traffic (the learner link) made inside it gets ordinary threads, while the
+/// real-time participant's threads keep the io priority they inherited.
+class ScopedSchedOther {
+ public:
+  ScopedSchedOther() noexcept;
+  ~ScopedSchedOther();
+  ScopedSchedOther(const ScopedSchedOther&) = delete;
+  ScopedSchedOther& operator=(const ScopedSchedOther&) = delete;
+
+ private:
+  int policy_ = 0;
+  int priority_ = 0;
+  bool changed_ = false;
+};
+
 }  // namespace exo::rt

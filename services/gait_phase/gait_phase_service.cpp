@@ -4,6 +4,8 @@
 #include <cmath>
 #include <span>
 
+#include "rt/rt_settings.hpp"
+
 namespace exo::gait_phase {
 
 namespace {
@@ -99,13 +101,19 @@ void GaitPhaseService::configure(service::Context& ctx) {
       *ctx.participant, dds::topics::kGaitPhase, dds::TopicClass::kRealTime, *ctx.publisher);
   intent_writer_ = std::make_unique<dds::RtWriter<exo::IntentEstimatePubSubType>>(
       *ctx.participant, dds::topics::kIntentEstimate, dds::TopicClass::kRealTime, *ctx.publisher);
-  if (config_.learner_dds) {
-    learner_participant_ = std::make_unique<dds::Participant>(*config_.learner_dds);
-    logger_->info("event=learner_link {}", learner_participant_->describe());
+  {
+    // The learner link is not real-time: its participant's threads (and the reader's) run
+    // SCHED_OTHER, so whatever happens on the link cannot take a CPU from the loop
+    // (docs/architecture.md, "Learner on another host").
+    const rt::ScopedSchedOther ordinary_threads;
+    if (config_.learner_dds) {
+      learner_participant_ = std::make_unique<dds::Participant>(*config_.learner_dds);
+      logger_->info("event=learner_link {}", learner_participant_->describe());
+    }
+    model_reader_ = std::make_unique<dds::Reader<exo::IntentModelPubSubType>>(
+        learner_participant_ ? *learner_participant_ : *ctx.participant, dds::topics::kIntentModel,
+        dds::TopicClass::kState);
   }
-  model_reader_ = std::make_unique<dds::Reader<exo::IntentModelPubSubType>>(
-      learner_participant_ ? *learner_participant_ : *ctx.participant, dds::topics::kIntentModel,
-      dds::TopicClass::kState);
   status_->watch(frame_reader_->counters());
   status_->watch(phase_writer_->counters());
   status_->watch(intent_writer_->counters());

@@ -363,6 +363,15 @@ void LearnerService::report() {
                      " last_cost=" + json_number(last_mean_cost_.load()) +
                      " model_id=" + std::to_string(model_id_.load());
   status_->set_message(records == 0 ? "waiting for CycleRecords; " + note : note);
+  // Whether the real-time host is reachable: matched CycleRecord writers and Policy readers
+  // (one each per exo_trajectory). A change is logged: the link coming and going is visible.
+  const std::int32_t writers = record_reader_->counters().writers_matched.load();
+  const std::int32_t readers = policy_writer_->counters().readers_matched.load();
+  if (writers != reported_record_writers_ || readers != reported_policy_readers_) {
+    logger_->info("event=link_matched cycle_record_writers={} policy_readers={}", writers, readers);
+    reported_record_writers_ = writers;
+    reported_policy_readers_ = readers;
+  }
 }
 
 void LearnerService::shutdown() noexcept {

@@ -78,6 +78,9 @@ class LearnerService final : public service::Service {
   std::unique_ptr<dds::Reader<exo::CycleRecordPubSubType>> record_reader_;
   std::unique_ptr<dds::Writer<exo::PolicyPubSubType>> policy_writer_;
   std::unique_ptr<dds::Writer<exo::IntentModelPubSubType>> model_writer_;
+  // report(): the matched link endpoints at the last report, to log changes.
+  std::int32_t reported_record_writers_ = -1;
+  std::int32_t reported_policy_readers_ = -1;
   exo::CycleRecord record_sample_;
   exo::Policy policy_sample_;
   exo::IntentModel model_sample_;

@@ -2,12 +2,14 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <span>
 #include <vector>
 
 #include "motion/imitation.hpp"
 #include "motion/policy_file.hpp"
+#include "rt/rt_settings.hpp"
 #include "samples.hpp"
 #include "sim/gait_profile.hpp"
 
@@ -320,16 +322,22 @@ void TrajectoryService::configure(service::Context& ctx) {
   desired_writer_ = std::make_unique<dds::RtWriter<exo::DesiredTrajectoryPubSubType>>(
       *ctx.participant, dds::topics::kDesiredTrajectory, dds::TopicClass::kRealTime,
       *ctx.publisher);
-  // The learner's topics: on their own participant when `learner_dds:` is given.
-  if (config_.learner_dds) {
-    learner_participant_ = std::make_unique<dds::Participant>(*config_.learner_dds);
-    logger_->info("event=learner_link {}", learner_participant_->describe());
+  {
+    // The learner's topics: on their own participant when `learner_dds:` is given. The link is
+    // not real-time: that participant's threads run SCHED_OTHER, so whatever happens on the
+    // link cannot take a CPU from the loop (docs/architecture.md, "Learner on another host").
+    const rt::ScopedSchedOther ordinary_threads;
+    if (config_.learner_dds) {
+      learner_participant_ = std::make_unique<dds::Participant>(*config_.learner_dds);
+      logger_->info("event=learner_link {}", learner_participant_->describe());
+    }
+    dds::Participant& learner_side =
+        learner_participant_ ? *learner_participant_ : *ctx.participant;
+    records_ = std::make_unique<CycleRecordQueue>(learner_side, record_publisher_);
+    policy_reader_ = std::make_unique<dds::Reader<exo::PolicyPubSubType>>(
+        learner_side, dds::topics::kPolicy, dds::TopicClass::kState, ctx.wakeup);
+    policy_reader_->set_sink(inbox_.get());
   }
-  dds::Participant& learner_side = learner_participant_ ? *learner_participant_ : *ctx.participant;
-  records_ = std::make_unique<CycleRecordQueue>(learner_side, record_publisher_);
-  policy_reader_ = std::make_unique<dds::Reader<exo::PolicyPubSubType>>(
-      learner_side, dds::topics::kPolicy, dds::TopicClass::kState, ctx.wakeup);
-  policy_reader_->set_sink(inbox_.get());
 
   status_->watch(frame_reader_->counters());
   status_->watch(intent_reader_->counters());
@@ -357,6 +365,8 @@ void TrajectoryService::configure(service::Context& ctx) {
   counters_.policy_queue_drops = &status_->counter("policy_queue_drops");
   counters_.policy_saves = &status_->counter("policy_saves");
   counters_.policy_save_failures = &status_->counter("policy_save_failures");
+  counters_.learner_record_readers = &status_->counter("learner_record_readers");
+  counters_.learner_policy_writers = &status_->counter("learner_policy_writers");
 
   rt_log_->define(kEvStarted, spdlog::level::info, "event=trajectory_started seq={i0}");
   rt_log_->define(kEvPolicyAppliedRight, spdlog::level::info,
@@ -549,6 +559,21 @@ void TrajectoryService::report() {
                                      std::memory_order_relaxed);
   counters_.policy_queue_drops->store(inbox_->queue_drops(), std::memory_order_relaxed);
   counters_.record_queue_drops->store(records_->queue_drops(), std::memory_order_relaxed);
+  // The learner link: whether a learner (on this or another host) is matched. A change is
+  // logged, so a person sees the learner's host come and go.
+  const std::int32_t readers = records_->counters().readers_matched.load(std::memory_order_relaxed);
+  const std::int32_t writers =
+      policy_reader_->counters().writers_matched.load(std::memory_order_relaxed);
+  counters_.learner_record_readers->store(static_cast<std::uint64_t>(std::max(readers, 0)),
+                                          std::memory_order_relaxed);
+  counters_.learner_policy_writers->store(static_cast<std::uint64_t>(std::max(writers, 0)),
+                                          std::memory_order_relaxed);
+  if (readers != reported_record_readers_ || writers != reported_policy_writers_) {
+    logger_->info("event=learner_link_matched cycle_record_readers={} policy_writers={}", readers,
+                  writers);
+    reported_record_readers_ = readers;
+    reported_policy_writers_ = writers;
+  }
   const auto state = static_cast<motion::GaitState>(gait_state_.load(std::memory_order_relaxed));
   std::string note =
       std::string("gait=") + gait_state_name(state) +

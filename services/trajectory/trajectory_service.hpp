@@ -233,7 +233,12 @@ class TrajectoryService final : public service::Service {
     std::atomic<std::uint64_t>* policy_queue_drops = nullptr;
     std::atomic<std::uint64_t>* policy_saves = nullptr;
     std::atomic<std::uint64_t>* policy_save_failures = nullptr;
+    std::atomic<std::uint64_t>* learner_record_readers = nullptr;  ///< CycleRecord readers matched
+    std::atomic<std::uint64_t>* learner_policy_writers = nullptr;  ///< Policy writers matched
   } counters_;
+  // report(): the learner link's matched endpoints at the last report, to log changes.
+  std::int32_t reported_record_readers_ = -1;
+  std::int32_t reported_policy_writers_ = -1;
 };
 
 }  // namespace exo::trajectory

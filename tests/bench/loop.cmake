@@ -9,3 +9,12 @@ if(TARGET exo_trajectory_core AND TARGET exo_gait AND TARGET exo_control AND TAR
     RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
   exo_apply_warnings(bench_loop_inprocess)
 endif()
+
+# The host's own 1 kHz wake-up latency: the floor under the loop's deadline figures.
+if(TARGET exo_rt)
+  add_executable(bench_timer_jitter ${CMAKE_CURRENT_LIST_DIR}/bench_timer_jitter.cpp)
+  target_link_libraries(bench_timer_jitter PRIVATE exo_rt Threads::Threads)
+  set_target_properties(bench_timer_jitter PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+  exo_apply_warnings(bench_timer_jitter)
+endif()

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
@@ -171,6 +172,8 @@ RunResult run_command(const std::vector<std::string>& argv, std::chrono::millise
 }
 
 int unique_domain_id() {
+  // EXO_TEST_DOMAIN_ID pins it, to re-run a failure on the domain it happened on.
+  if (const char* pinned = std::getenv("EXO_TEST_DOMAIN_ID")) return std::atoi(pinned);
   // Spread over 100..199 by pid and time: two test binaries rarely share one.
   const auto t = static_cast<long>(std::chrono::steady_clock::now().time_since_epoch().count());
   return 100 + static_cast<int>((static_cast<long>(getpid()) * 7 + t / 1000) % 100);

@@ -231,6 +231,46 @@ TEST(PhaseEstimator, RelocksWithinTwoStepsAfterCadenceFallsTwentyPercent) {
   expect_relock(1.0 / 0.8);
 }
 
+// Walks whose strides are overdue by more than the miss tolerance (35 %) for the estimator's
+// omega: each foot's first such stride is declared missed, but the other foot struck once in
+// between, so it was one long stride and omega takes it. Before this rule the estimator stayed
+// `lost` for good (every stride overdue, so none was measured): seen in the process tests when
+// a start-up transient left omega too high, and it would have hit any pilot walking more than
+// 35 % slower than the nominal period.
+void expect_relock_after_overdue_strides(const std::vector<double>& strides, double from_s) {
+  SyntheticGait::Options opt;
+  opt.jitter_s = 0.002;
+  const SyntheticGait gait(strides, opt);
+  PhaseEstimator est(test_config());
+  const Trace tr = run(gait, est, gait.end_s());
+  const std::uint32_t misses = tr.out.back().counters.missed_heel_strikes;
+  ::testing::Test::RecordProperty("missed_heel_strikes", std::to_string(misses));
+  EXPECT_GE(misses, 1u) << "no stride was overdue: the test would be trivial";
+  EXPECT_LE(misses, 2u) << "more than one false miss per foot";
+  const double end = gait.end_s() - 0.01;
+  EXPECT_LT(max_between(tr.omega_rel_err, tr, from_s, end), 0.05);
+  EXPECT_LT(rms_between(tr, from_s, gait.end_s()), 0.1);
+  bool walking = true;
+  for (std::size_t k = 0; k < tr.t.size(); ++k) {
+    if (tr.t[k] >= from_s && tr.t[k] < end)
+      walking = walking && tr.out[k].state == GaitState::kWalking;
+  }
+  EXPECT_TRUE(walking) << "still lost after the overdue strides";
+}
+
+TEST(PhaseEstimator, LocksOnToAPilotMuchSlowerThanTheNominalPeriod) {
+  // Nominal 1.2 s, the pilot's strides 1.8 s: overdue by 50 % from the first stride.
+  const std::vector<double> strides(12, 1.8);
+  expect_relock_after_overdue_strides(strides, 1.0 + 3.0 * 1.8 + 0.25);
+}
+
+TEST(PhaseEstimator, RelocksAfterASlowDownBeyondTheMissTolerance) {
+  std::vector<double> strides(8, 1.0);
+  strides.insert(strides.end(), 10, 1.9);  // 90 % longer strides from the 9th on
+  const double change = 1.0 + 8.0;
+  expect_relock_after_overdue_strides(strides, change + 2.0 * 1.9 + 0.25);
+}
+
 TEST(PhaseEstimator, MissingHeelStrikeFreeRunsAndIsReported) {
   SyntheticGait::Options opt;
   opt.jitter_s = 0.002;
