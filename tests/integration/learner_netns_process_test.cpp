@@ -618,11 +618,11 @@ class LearnerNetns : public ::testing::Test {
 
 // Learning across the link; an 8 s outage the loop rides out on the last accepted policy;
 // learning resumes.
-// Disabled in CI: it passed in 11 of 13 runs on this 2-core VM. One failure: discovery with
-// unicast initial peers never completed (about 1 run in 6, not understood; the failure output
-// lists both namespaces' sockets and UDP counters). The other: exo_gait_phase's deadline misses
-// rose during the outage (cause not isolated). docs/reliability.md. Run it with
-// --gtest_also_run_disabled_tests.
+// Disabled in CI: it passed in 14 of 19 runs on this 2-core VM. Failures: discovery with
+// unicast initial peers never completed (1 run; not understood; the failure output lists both
+// namespaces' sockets and UDP counters); exo_gait_phase's deadline misses rose during the outage
+// (1 run, cause not isolated); marginal misses of the load-sensitive thresholds (3 runs).
+// docs/reliability.md. Run it with --gtest_also_run_disabled_tests.
 TEST_F(LearnerNetns, DISABLED_LearnsAcrossTheLinkTheLoopRidesOutAnOutageAndLearningResumes) {
   if (!bring_up(Discovery::kInitialPeers)) {
     if (!skip_.empty()) GTEST_SKIP() << skip_;
