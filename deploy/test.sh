@@ -16,7 +16,10 @@ JOBS=${JOBS:-$(nproc)}
 
 configure() {  # dir, extra args...
   local dir=$1; shift
-  cmake -S "$ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DEXO_WERROR=ON "$@" >/dev/null
+  # -g1: line tables only. Backtraces and sanitizer reports keep function names and lines, and
+  # the Eigen-heavy sources compile ~35 % faster than with full -g (cmaes.cpp: 11.7 s vs 17.7 s).
+  cmake -S "$ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DEXO_WERROR=ON \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" "$@" >/dev/null
 }
 
 # Shared-memory files a killed test process may have left behind.
