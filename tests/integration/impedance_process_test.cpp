@@ -43,11 +43,6 @@ namespace {
 using test::Process;
 using namespace std::chrono_literals;
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
 struct Rig {
   int domain = test::unique_domain_id();
   std::string dir;
@@ -129,7 +124,7 @@ struct Rig {
     if (!fifo(70).empty()) argv = cat(argv, {"--fifo", "70"});
     return Process(argv);
   }
-  std::string impedance_log() const { return read_text(dir + "/impedance.log"); }
+  std::string impedance_log() const { return test::read_file(dir + "/impedance.log"); }
 };
 
 std::optional<std::uint64_t> counter_of(const exo::ServiceStatus& s, const std::string& name) {
@@ -639,9 +634,9 @@ TEST(ImpedanceProcesses, HelpNamesEveryKeyAndBadKeysExitTwoWithOneLine) {
   bool active = false;
   for (int i = 0; i < 200 && !active; ++i) {
     std::this_thread::sleep_for(50ms);
-    active = read_text(rig.dir + "/shipped.log").find("event=active") != std::string::npos;
+    active = test::read_file(rig.dir + "/shipped.log").find("event=active") != std::string::npos;
   }
-  EXPECT_TRUE(active) << read_text(rig.dir + "/shipped.log");
+  EXPECT_TRUE(active) << test::read_file(rig.dir + "/shipped.log");
   imp.kill(SIGTERM);
   EXPECT_EQ(imp.wait(10s), 0);
 }

@@ -54,12 +54,8 @@ namespace exo {
 namespace {
 
 using test::Process;
+using test::read_file;
 using namespace std::chrono_literals;
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 std::size_t count_lines(const std::string& path) {
   std::ifstream in(path);
@@ -253,14 +249,7 @@ struct Rig {
       }
       return out;
     };
-    auto rt_line = [&](const std::string& file) {
-      std::string line;
-      std::istringstream in(read_file(deployed + file));
-      while (std::getline(in, line)) {
-        if (line.rfind("rt:", 0) == 0) return line + "\n";
-      }
-      return std::string();
-    };
+    auto rt_line = [&](const std::string& file) { return test::rt_line_of(deployed + file); };
     const std::string buses = "  buses:\n    actuators: {backend: virtual, virtual: {name: " + tag +
                               "_act}}\n    sensors: {backend: virtual, virtual: {name: " + tag +
                               "_sen}}\n";

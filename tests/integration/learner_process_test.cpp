@@ -29,12 +29,8 @@ namespace exo {
 namespace {
 
 using test::Process;
+using test::read_file;
 using namespace std::chrono_literals;
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 std::vector<std::string> lines_of(const std::string& path) {
   std::vector<std::string> out;

@@ -42,12 +42,8 @@ namespace exo {
 namespace {
 
 using test::Process;
+using test::read_file;
 using namespace std::chrono_literals;
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 // The deployed configuration files with this test's domain, buses and paths.
 struct Rig {
@@ -78,14 +74,7 @@ struct Rig {
       return out;
     };
     // The deployed real-time settings (SCHED_FIFO priorities): the loop is tested as deployed.
-    auto rt_line = [&](const std::string& file) {
-      std::string line;
-      std::istringstream in(read_file(deployed + file));
-      while (std::getline(in, line)) {
-        if (line.rfind("rt:", 0) == 0) return line + "\n";
-      }
-      return std::string();
-    };
+    auto rt_line = [&](const std::string& file) { return test::rt_line_of(deployed + file); };
     std::ofstream(dir + "/config/sim.yaml")
         << dds << rt_line("sim.yaml") << "sim:\n  physics_file: " << deployed
         << "sim_physics.yaml\n  frame_map: " << deployed

@@ -9,6 +9,9 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <iterator>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -177,6 +180,20 @@ int unique_domain_id() {
   // Spread over 100..199 by pid and time: two test binaries rarely share one.
   const auto t = static_cast<long>(std::chrono::steady_clock::now().time_since_epoch().count());
   return 100 + static_cast<int>((static_cast<long>(getpid()) * 7 + t / 1000) % 100);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+std::string rt_line_of(const std::string& yaml_path) {
+  std::string line;
+  std::istringstream in(read_file(yaml_path));
+  while (std::getline(in, line)) {
+    if (line.rfind("rt:", 0) == 0) return line + "\n";
+  }
+  return std::string();
 }
 
 }  // namespace exo::test

@@ -53,4 +53,11 @@ RunResult run_command(const std::vector<std::string>& argv, std::chrono::millise
 /// A domain id unlikely to clash with other tests running at the same time on this host.
 int unique_domain_id();
 
+/// The whole file as text; empty when it cannot be read.
+std::string read_file(const std::string& path);
+
+/// The first top-level `rt:` line of a YAML file (with its newline), or "" when there is none:
+/// the deployed real-time settings, so a process test runs the services as deployed.
+std::string rt_line_of(const std::string& yaml_path);
+
 }  // namespace exo::test
