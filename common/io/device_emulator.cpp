@@ -151,7 +151,7 @@ bool DeviceEmulator::pdo_sender_active(std::size_t pdo) const noexcept {
   return true;
 }
 
-void DeviceEmulator::on_sync(std::size_t bus) noexcept {
+void DeviceEmulator::on_sync(std::size_t bus, std::uint8_t counter) noexcept {
   ++counters_.syncs;
   // RPDOs received before this SYNC take effect now (CiA 402 cyclic synchronous mode).
   JointVector torque = JointVector::Zero();
@@ -173,6 +173,7 @@ void DeviceEmulator::on_sync(std::size_t bus) noexcept {
   }
   if (bus_has_drives) {
     ++counters_.actuator_syncs;
+    counters_.last_actuator_sync_counter = counter;
     sim_.set_torque_command(torque);
     received_.command_mask = 0;
   }
@@ -232,7 +233,8 @@ void DeviceEmulator::on_frame(std::size_t bus, const can::CanFrame& frame,
       return;
     }
     if (cls.function == can::CobFunction::kSync) {
-      on_sync(bus);
+      const auto sync = can::decode_sync(frame);
+      on_sync(bus, sync ? sync.value().counter.value_or(0) : std::uint8_t{0});
       return;
     }
   }

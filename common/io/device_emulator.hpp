@@ -33,6 +33,10 @@ struct EmulatorCounters {
   std::uint64_t send_failures = 0;
   std::uint64_t syncs = 0;           ///< on every bus
   std::uint64_t actuator_syncs = 0;  ///< on the bus(es) of the drives
+  /// Counter byte of the last SYNC on a drives' bus (CiA 301, 1..240); 0: SYNC without one.
+  /// Lines the drives' cycles up with the master's seq even if SYNCs were sent before the
+  /// drives listened.
+  std::uint8_t last_actuator_sync_counter = 0;
   std::uint64_t rpdos = 0;
   std::uint64_t decode_errors = 0;
   std::uint64_t nmt = 0;
@@ -75,7 +79,7 @@ class DeviceEmulator {
   };
   Node* find(std::uint8_t id, std::size_t bus) noexcept;
   void send(std::size_t bus, const can::CanFrame& frame) noexcept;
-  void on_sync(std::size_t bus) noexcept;
+  void on_sync(std::size_t bus, std::uint8_t counter) noexcept;
   void fill_feedback() noexcept;
   bool pdo_sender_active(std::size_t pdo) const noexcept;
 

@@ -46,7 +46,7 @@ std::string GroundTruthLog::header() {
   legs("toe_contact_", "");
   joints("pilot_qi_", "_rad");
   joints("tau_command_", "_nm");
-  h += ",mono_ns,syncs";
+  h += ",mono_ns,syncs,sync_counter";
   return h;
 }
 
@@ -85,8 +85,9 @@ bool GroundTruthLog::write(const GroundTruth& t) noexcept {
                     t.toe_contact[0] ? 1 : 0, t.toe_contact[1] ? 1 : 0));
   add(put_vector(row + used, kRowBytes - used, t.pilot_intended_q_rad));
   add(put_vector(row + used, kRowBytes - used, t.torque_command_nm));
-  add(std::snprintf(row + used, kRowBytes - used, ",%lld,%llu", static_cast<long long>(t.mono_ns),
-                    static_cast<unsigned long long>(t.sync_count)));
+  add(std::snprintf(
+      row + used, kRowBytes - used, ",%lld,%llu,%u", static_cast<long long>(t.mono_ns),
+      static_cast<unsigned long long>(t.sync_count), static_cast<unsigned>(t.sync_counter)));
   row[used++] = '\n';
   if (std::fwrite(row, 1, used, file_.get()) != used) return false;
   ++rows_;

@@ -80,6 +80,8 @@ struct GroundTruth {
   /// SYNC frames the simulated drives have received, set by the exo_sim service (0 in-process):
   /// lines the log up with the CAN cycles.
   std::uint64_t sync_count = 0;
+  /// Counter byte of the last of those SYNCs (1..240; 0 when the master sends none).
+  std::uint8_t sync_counter = 0;
   std::uint64_t step = 0;  ///< sub-steps integrated since reset
   JointVector exo_q_rad = JointVector::Zero();
   JointVector exo_qd_rad_s = JointVector::Zero();

@@ -132,6 +132,9 @@ void CanIoService::configure(service::Context& ctx) {
   counters_.emcy = &status_->counter("emcy");
   counters_.nodes_missing = &status_->counter("nodes_missing");
   counters_.send_failures = &status_->counter("send_failures");
+  // The frame seq of the newest JointCommand received: after the controller dies, the SYNC
+  // its watchdog is counted from.
+  counters_.newest_command_seq = &status_->counter("newest_command_seq");
 
   rt_log_->define(kEvState, spdlog::level::info, "event=state state={i0} seq={i1}");
   rt_log_->define(kEvSafe, spdlog::level::warn, "event=safe_state reason={i0} seq={i1}");
@@ -275,6 +278,7 @@ void CanIoService::publish_counters() noexcept {
   counters_.rearms->store(g.rearms, std::memory_order_relaxed);
   counters_.send_failures->store(m.send_failures, std::memory_order_relaxed);
   counters_.emcy->store(m.emcy, std::memory_order_relaxed);
+  if (have_command_) counters_.newest_command_seq->store(newest_.seq, std::memory_order_relaxed);
   std::uint64_t bus_errors = 0;
   for (const auto& b : buses_) {
     const can::BusCounters c = b->counters();

@@ -97,6 +97,7 @@ class CanIoService final : public service::Service {
     std::atomic<std::uint64_t>* emcy = nullptr;
     std::atomic<std::uint64_t>* nodes_missing = nullptr;
     std::atomic<std::uint64_t>* send_failures = nullptr;
+    std::atomic<std::uint64_t>* newest_command_seq = nullptr;
   } counters_;
 };
 

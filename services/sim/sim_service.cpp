@@ -233,6 +233,7 @@ std::int64_t SimService::update(std::int64_t now_ns) noexcept {
     sim::GroundTruth row = sim_->truth();
     row.mono_ns = now;
     row.sync_count = devices_->counters().actuator_syncs;
+    row.sync_counter = devices_->counters().last_actuator_sync_counter;
     if (!truth_queue_.push(row)) {
       truth_dropped_.fetch_add(1, std::memory_order_relaxed);
       c_truth_rows_dropped_->fetch_add(1, std::memory_order_relaxed);

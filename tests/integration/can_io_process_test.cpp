@@ -19,6 +19,7 @@
 #include "exo_types/service_statusPubSubTypes.h"
 #include "process.hpp"
 #include "rt/clock.hpp"
+#include "safe_state_truth.hpp"
 
 namespace exo {
 namespace {
@@ -53,7 +54,7 @@ struct Rig {
                            << sim_extra;
     io_cfg = dir + "/can_io.yaml";
     std::ofstream(io_cfg) << dds << "can_io:\n"
-                          << buses << "  master: {startup_grace_ms: 1500}\n"
+                          << buses << "  master: {startup_grace_ms: 1500, sync_counter: true}\n"
                           << io_extra;
   }
   ~Rig() { std::system(("rm -rf " + dir).c_str()); }
@@ -91,9 +92,9 @@ struct Observer {
         *participant, dds::topics::kServiceStatus, dds::TopicClass::kStatus, &wake);
   }
 
-  // Waits until exo_can_io reports `state`; returns its last message, or nullopt on timeout.
-  std::optional<std::string> wait_state(exo::ServiceState state,
-                                        std::chrono::milliseconds timeout) {
+  // Waits until `service` reports `state`; returns its last message, or nullopt on timeout.
+  std::optional<std::string> wait_state(exo::ServiceState state, std::chrono::milliseconds timeout,
+                                        const std::string& service = "exo_can_io") {
     const auto until = std::chrono::steady_clock::now() + timeout;
     exo::ServiceStatus s;
     exo::SensorFrame f;
@@ -103,59 +104,12 @@ struct Observer {
       while (frames->take(f)) {
       }
       while (status->take(s)) {
-        if (s.service() == "exo_can_io" && s.state() == state)
-          return std::string(s.message().c_str());
+        if (s.service() == service && s.state() == state) return std::string(s.message().c_str());
       }
     }
     return std::nullopt;
   }
 };
-
-struct Truth {
-  std::vector<long long> mono_ns;
-  std::vector<long long> syncs;
-  std::vector<std::array<double, 4>> command;
-};
-
-Truth read_truth(const std::string& path) {
-  Truth t;
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) header.push_back(c);
-  }
-  std::array<int, 4> cmd_col{};
-  int mono_col = -1;
-  int sync_col = -1;
-  for (int i = 0; i < static_cast<int>(header.size()); ++i) {
-    if (header[static_cast<std::size_t>(i)] == "mono_ns") mono_col = i;
-    if (header[static_cast<std::size_t>(i)] == "syncs") sync_col = i;
-    for (int j = 0; j < 4; ++j) {
-      static const char* names[] = {"tau_command_right_hip_nm", "tau_command_right_knee_nm",
-                                    "tau_command_left_hip_nm", "tau_command_left_knee_nm"};
-      if (header[static_cast<std::size_t>(i)] == names[j]) cmd_col[static_cast<std::size_t>(j)] = i;
-    }
-  }
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    if (static_cast<int>(cells.size()) != static_cast<int>(header.size()))
-      continue;  // torn last line
-    t.mono_ns.push_back(std::stoll(cells[static_cast<std::size_t>(mono_col)]));
-    t.syncs.push_back(std::stoll(cells[static_cast<std::size_t>(sync_col)]));
-    std::array<double, 4> cmd{};
-    for (std::size_t j = 0; j < 4; ++j)
-      cmd[j] = std::stod(cells[static_cast<std::size_t>(cmd_col[j])]);
-    t.command.push_back(cmd);
-  }
-  return t;
-}
 
 TEST(CanIoProcesses, SensorFramesArriveAt1kHzWithConsecutiveSeq) {
   Rig rig("rate");
@@ -196,54 +150,50 @@ TEST(CanIoProcesses, SensorFramesArriveAt1kHzWithConsecutiveSeq) {
 }
 
 struct KillResult {
-  double after_ms = 1e9;       // from SIGKILL until the drives got the safe state (zero torque)
-  long long after_syncs = -1;  // the same in SYNC cycles
+  double after_ms = 1e9;       // from the commander's death until the drives got the safe state
+  long long after_syncs = -1;  // SYNCs after the one its last command was computed for
   double max_abs_nm = 0;       // largest torque command the drives ever saw
 };
 
-// Starts the loop with a commander sending +-100 N m, kills the commander and measures, from
-// the simulator's ground truth, how long the drives kept getting torque.
+// Starts the loop with a commander sending +-100 N m and makes it die by SIGKILL right after
+// one JointCommand whose seq it prints: the last command is known exactly, so the bound is
+// checked in SYNC cycles of the sim's ground truth, free of when the test or the sim happened
+// to run (killing it from outside at an unknown point of its cycle made the count vary 0..3).
 KillResult kill_commander_and_measure(Rig& rig) {
-  Process sim = rig.sim();
-  Process io = rig.can_io();
   Observer obs(rig.domain);
+  Process sim = rig.sim();
+  // The drives listen before the first SYNC, so the sim's SYNC count is the master's seq
+  // (checked below with the SYNC counter byte).
+  EXPECT_TRUE(obs.wait_state(exo::STATE_ACTIVE, 20s, "exo_sim")) << "exo_sim never came up";
+  Process io = rig.can_io();
   Process cmd = rig.commander(100.0);  // well above the 40 N m clamp
   EXPECT_TRUE(obs.wait_state(exo::STATE_ACTIVE, 30s)) << "exo_can_io never became operational";
   std::this_thread::sleep_for(2s);
-  const long long kill_ns = rt::now_ns();
-  cmd.kill(SIGKILL);
-  (void)cmd.wait(5s);
+  cmd.kill(SIGUSR1);
+  const auto death = cmd.wait_for_line("\"sigkill\"", 5s);
+  EXPECT_TRUE(death.has_value()) << "the commander did not report its last command";
+  EXPECT_EQ(cmd.wait(5s), 128 + SIGKILL);
   std::this_thread::sleep_for(500ms);
   EXPECT_TRUE(obs.wait_state(exo::STATE_SAFE, 5s)) << "safe state not reported";
   sim.kill(SIGTERM);
   (void)sim.wait(10s);
-  const Truth t = read_truth(rig.truth);
-  EXPECT_GT(t.mono_ns.size(), 1000u);
   KillResult r;
-  bool saw_torque = false;
-  long long safe_ns = -1, safe_sync = -1, kill_sync = -1;
-  for (std::size_t i = 0; i < t.mono_ns.size(); ++i) {
-    bool zero = true;
-    for (double v : t.command[i]) {
-      r.max_abs_nm = std::max(r.max_abs_nm, std::abs(v));
-      if (v != 0.0) zero = false;
-    }
-    if (t.mono_ns[i] < kill_ns) {
-      if (!zero) saw_torque = true;
-      kill_sync = t.syncs[i];  // SYNCs received up to the kill
-      continue;
-    }
-    if (zero && safe_ns < 0) {
-      safe_ns = t.mono_ns[i];
-      safe_sync = t.syncs[i];
-    }
-    if (!zero) safe_ns = -1;  // torque again after the kill: not a lasting safe state
-  }
-  EXPECT_TRUE(saw_torque) << "the commander's torque never reached the drives";
-  EXPECT_GE(safe_ns, 0) << "no lasting safe state after the kill";
-  if (safe_ns >= 0) {
-    r.after_ms = static_cast<double>(safe_ns - kill_ns) / 1e6;
-    r.after_syncs = safe_sync - kill_sync;
+  if (!death) return r;
+  unsigned long long last_seq = 0;
+  long long death_ns = 0;
+  EXPECT_EQ(std::sscanf(death->c_str(), "{\"event\":\"sigkill\",\"seq\":%llu,\"mono_ns\":%lld}",
+                        &last_seq, &death_ns),
+            2)
+      << *death;
+  const test::SafeStateAtDrives s = test::safe_state_after_last_command(rig.truth, last_seq);
+  EXPECT_GT(s.rows, 1000u);
+  EXPECT_EQ(s.misaligned, 0u) << "the sim's SYNC count is not the master's seq";
+  EXPECT_TRUE(s.saw_torque) << "the commander's torque never reached the drives";
+  EXPECT_GE(s.safe_mono_ns, 0) << "no lasting safe state after the kill";
+  r.max_abs_nm = s.max_abs_nm;
+  if (s.safe_mono_ns >= 0) {
+    r.after_ms = static_cast<double>(s.safe_mono_ns - death_ns) / 1e6;
+    r.after_syncs = s.after_syncs;
   }
   return r;
 }
@@ -255,12 +205,11 @@ TEST(CanIoProcesses, KilledControllerLeadsToSafeStateAndTorqueNeverExceedsClamp)
   const KillResult r = kill_commander_and_measure(rig);
   std::printf(
       "default (command_timeout_cycles 2): safe state at the drives %lld SYNCs (%.2f ms) after "
-      "SIGKILL; max |torque| %.3f N m\n",
+      "its last command; max |torque| %.3f N m\n",
       r.after_syncs, r.after_ms, r.max_abs_nm);
   EXPECT_LE(r.max_abs_nm, kClampNm);
-  // One late command is tolerated (the DDS chain's tail), so the watchdog fires at the second
-  // missing command: by the third SYNC after the controller dies.
-  EXPECT_GE(r.after_syncs, 0);
+  // The last command (for frame N) drives SYNC N+1; one late command is tolerated (the DDS
+  // chain's tail), so it may also drive SYNC N+2; SYNC N+3 gets the safe state.
   EXPECT_LE(r.after_syncs, 3);
 }
 
@@ -269,10 +218,10 @@ TEST(CanIoProcesses, StrictWatchdogGivesSafeStateWithinTwoPeriods) {
   const KillResult r = kill_commander_and_measure(rig);
   std::printf(
       "strict (command_timeout_cycles 1): safe state at the drives %lld SYNCs (%.2f ms) after "
-      "SIGKILL; max |torque| %.3f N m\n",
+      "its last command; max |torque| %.3f N m\n",
       r.after_syncs, r.after_ms, r.max_abs_nm);
   EXPECT_LE(r.max_abs_nm, kClampNm);
-  EXPECT_GE(r.after_syncs, 0);
+  // The last command (for frame N) drives SYNC N+1; SYNC N+2 gets the safe state.
   EXPECT_LE(r.after_syncs, 2);
 }
 

@@ -36,6 +36,7 @@
 #include "exo_types/service_statusPubSubTypes.h"
 #include "process.hpp"
 #include "rt/clock.hpp"
+#include "safe_state_truth.hpp"
 
 namespace exo {
 namespace {
@@ -75,7 +76,7 @@ struct Rig {
                            << "\n  ground_truth_rate_hz: 2000\n";
     io_cfg = dir + "/can_io.yaml";
     std::ofstream(io_cfg) << common << rt(80, 70) << "can_io:\n"
-                          << buses << "  master: {startup_grace_ms: 1500}\n";
+                          << buses << "  master: {startup_grace_ms: 1500, sync_counter: true}\n";
     imp_cfg = dir + "/impedance.yaml";
     std::ofstream(imp_cfg) << common << rt(75, 65) << imp_extra;
   }
@@ -245,12 +246,6 @@ struct Observer {
   }
 };
 
-struct Truth {
-  std::vector<long long> mono_ns;
-  std::vector<long long> syncs;
-  std::vector<std::array<double, 4>> command;
-};
-
 // "p50 / p99 / max" of a sample, in its unit.
 std::string percentiles(std::vector<double> v) {
   if (v.empty()) return "-";
@@ -263,50 +258,16 @@ std::string percentiles(std::vector<double> v) {
   return text;
 }
 
-Truth read_truth(const std::string& path) {
-  Truth t;
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) header.push_back(c);
-  }
-  static const char* names[] = {"tau_command_right_hip_nm", "tau_command_right_knee_nm",
-                                "tau_command_left_hip_nm", "tau_command_left_knee_nm"};
-  std::array<std::size_t, 4> cmd_col{};
-  std::size_t mono_col = 0, sync_col = 0;
-  for (std::size_t i = 0; i < header.size(); ++i) {
-    if (header[i] == "mono_ns") mono_col = i;
-    if (header[i] == "syncs") sync_col = i;
-    for (std::size_t j = 0; j < 4; ++j) {
-      if (header[i] == names[j]) cmd_col[j] = i;
-    }
-  }
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cells.push_back(c);
-    if (cells.size() != header.size()) continue;  // torn last line
-    t.mono_ns.push_back(std::stoll(cells[mono_col]));
-    t.syncs.push_back(std::stoll(cells[sync_col]));
-    std::array<double, 4> cmd{};
-    for (std::size_t j = 0; j < 4; ++j) cmd[j] = std::stod(cells[cmd_col[j]]);
-    t.command.push_back(cmd);
-  }
-  return t;
-}
-
 TEST(ImpedanceProcesses, CommandsEveryFrameHoldsWithoutTrajectoryAndItsDeathIsCanIoSafeState) {
   Rig rig("loop");
+  Observer obs(rig.domain);
   Process sim = rig.sim();
+  // The drives listen before the first SYNC: the sim's SYNC count is the master's seq.
+  ASSERT_TRUE(obs.pump_until([&] { return obs.in_state("exo_sim", exo::STATE_ACTIVE); }, 20s))
+      << "exo_sim never came up";
   Process io = rig.can_io();
   Process imp = rig.impedance();
   auto source = std::make_unique<Process>(rig.source());
-  Observer obs(rig.domain);
 
   // Up: exo_can_io operational on exo_impedance's commands, exo_impedance tracking.
   ASSERT_TRUE(obs.pump_until(
@@ -459,7 +420,9 @@ TEST(ImpedanceProcesses, CommandsEveryFrameHoldsWithoutTrajectoryAndItsDeathIsCa
   EXPECT_NE(rig.impedance_log().find("state=hold"), std::string::npos) << "hold not logged";
 
   // ---- 3. exo_impedance dies: exo_can_io's safe state at the drives ----
-  const long long kill_ns = rt::now_ns();
+  // Counted from the SYNC of the newest JointCommand exo_can_io received (its status counter),
+  // not from the test's clock: when the kill lands in exo_impedance's cycle is the scheduler's
+  // business, and the observer, an ordinary process, may have lost the last commands.
   imp.kill(SIGKILL);
   (void)imp.wait(5s);
   EXPECT_TRUE(obs.pump_until([&] { return obs.in_state("exo_can_io", exo::STATE_SAFE); }, 5s))
@@ -467,30 +430,17 @@ TEST(ImpedanceProcesses, CommandsEveryFrameHoldsWithoutTrajectoryAndItsDeathIsCa
   obs.pump_for(300ms);
   sim.kill(SIGTERM);
   (void)sim.wait(10s);
-  const Truth t = read_truth(rig.truth);
-  ASSERT_GT(t.mono_ns.size(), 1000u);
-  bool saw_torque = false;
-  long long safe_ns = -1, safe_sync = -1, kill_sync = -1;
-  for (std::size_t i = 0; i < t.mono_ns.size(); ++i) {
-    bool zero = true;
-    for (double v : t.command[i]) zero = zero && v == 0.0;
-    if (t.mono_ns[i] < kill_ns) {
-      if (!zero) saw_torque = true;
-      kill_sync = t.syncs[i];
-      continue;
-    }
-    if (zero && safe_ns < 0) {
-      safe_ns = t.mono_ns[i];
-      safe_sync = t.syncs[i];
-    }
-    if (!zero) safe_ns = -1;  // torque again: not a lasting safe state
-  }
-  EXPECT_TRUE(saw_torque) << "exo_impedance's torque never reached the drives";
-  ASSERT_GE(safe_ns, 0) << "no lasting zero torque at the drives after the kill";
-  std::printf("exo_impedance killed: zero torque at the drives %lld SYNCs (%.2f ms) later\n",
-              safe_sync - kill_sync, static_cast<double>(safe_ns - kill_ns) / 1e6);
-  // exo_can_io's watchdog (command_timeout_cycles 2) acts by the third SYNC (its own test).
-  EXPECT_LE(safe_sync - kill_sync, 3);
+  const std::uint64_t last_seq = obs.counter("exo_can_io", "newest_command_seq");
+  ASSERT_GT(last_seq, 0u) << "exo_can_io reported no newest_command_seq";
+  const test::SafeStateAtDrives safe = test::safe_state_after_last_command(rig.truth, last_seq);
+  ASSERT_GT(safe.rows, 1000u);
+  EXPECT_EQ(safe.misaligned, 0u) << "the sim's SYNC count is not the master's seq";
+  EXPECT_TRUE(safe.saw_torque) << "exo_impedance's torque never reached the drives";
+  ASSERT_GE(safe.safe_mono_ns, 0) << "no lasting zero torque at the drives after the kill";
+  std::printf("exo_impedance killed: zero torque at the drives %lld SYNCs after its last command\n",
+              safe.after_syncs);
+  // exo_can_io's watchdog (command_timeout_cycles 2) acts at SYNC N+3 (its own test).
+  EXPECT_LE(safe.after_syncs, 3);
   EXPECT_TRUE(io.running());
 }
 

@@ -2,9 +2,14 @@
 /// publishes a JointCommand with the frame's seq and stamp:
 ///   torque_j = amplitude * sin(2 pi f t) + offset   (f = --hz, t from the frame stamp)
 /// so a test can send torques above the clamp, or NaN (--nan-after-s), and kill it.
+/// On SIGUSR1 it dies by SIGKILL right after its next JointCommand, having printed that
+/// command's seq and the time: a test knows exactly which command was the last one.
 ///
 ///   test_commander --domain D [--amplitude 100] [--offset 0] [--hz 1] [--nan-after-s T]
 
+#include <signal.h>
+
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -17,6 +22,10 @@
 
 namespace exo {
 namespace {
+
+std::atomic<bool> g_die_after_next_command{false};
+
+void on_sigusr1(int) { g_die_after_next_command.store(true); }
 
 int commander_main(int argc, char** argv) {
   int domain = 0;
@@ -40,6 +49,11 @@ int commander_main(int argc, char** argv) {
     }
   }
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  struct sigaction sa {};
+  sa.sa_handler = on_sigusr1;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGUSR1, &sa, nullptr);
   dds::DdsConfig c;
   c.domain_id = domain;
   c.participant_name = "test_commander";
@@ -68,6 +82,12 @@ int commander_main(int argc, char** argv) {
       }
       cmd.mode(exo::MODE_IMPEDANCE);
       (void)commands.write(cmd);
+      if (g_die_after_next_command.load()) {
+        std::printf("{\"event\":\"sigkill\",\"seq\":%llu,\"mono_ns\":%lld}\n",
+                    static_cast<unsigned long long>(f.seq()), static_cast<long long>(rt::now_ns()));
+        std::fflush(stdout);
+        ::raise(SIGKILL);
+      }
       if (++n == 1)
         std::printf("{\"event\":\"first_command\",\"seq\":%llu}\n",
                     static_cast<unsigned long long>(f.seq()));
