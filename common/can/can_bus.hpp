@@ -99,6 +99,13 @@ class CanBus {
   /// is full, kBusOff / kNetworkDown while the bus cannot send. Real-time safe.
   virtual CanStatus send(const CanFrame& frame) noexcept = 0;
 
+  /// Frames sent between hold_wakeups() and release_wakeups() still go out one by one at
+  /// once, but receivers blocked in receive() may be woken once, at the release, instead of
+  /// once per frame: a node answering a SYNC with several PDOs costs its peer one wake-up.
+  /// Nests. A backend whose kernel wakes readers itself (SocketCAN) ignores it. Real-time safe.
+  virtual void hold_wakeups() noexcept {}
+  virtual void release_wakeups() noexcept {}
+
   /// Returns the next frame, waiting at most `timeout` (0: do not wait). kTimeout when none
   /// arrived. Error frames are consumed here to update status() and counters(), and are
   /// returned as frames only where the backend's configuration asks for it. Real-time safe.

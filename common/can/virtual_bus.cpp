@@ -388,12 +388,31 @@ CanStatus VirtualBus::send(const CanFrame& in) noexcept {
     fail(CanErrc::kWouldBlock, EAGAIN);
     return Err(CanErrc::kWouldBlock);
   }
+  // The word changes with every frame even while wake-ups are held, so a reader about to
+  // wait sees the frame (FUTEX_WAIT returns EAGAIN); only the wake of sleeping readers waits.
   atomic(h->futex_word).fetch_add(1, std::memory_order_seq_cst);
-  if (atomic(h->waiters).load(std::memory_order_seq_cst) != 0) {
-    (void)futex(&h->futex_word, FUTEX_WAKE, INT_MAX, nullptr);
+  if (wake_hold_depth_ > 0) {
+    wake_pending_ = true;
+  } else {
+    wake_readers();
   }
   ++counters_.tx_frames;
   return Ok();
+}
+
+void VirtualBus::wake_readers() noexcept {
+  auto* h = reinterpret_cast<Header*>(base_);
+  if (atomic(h->waiters).load(std::memory_order_seq_cst) != 0) {
+    (void)futex(&h->futex_word, FUTEX_WAKE, INT_MAX, nullptr);
+  }
+}
+
+void VirtualBus::release_wakeups() noexcept {
+  if (wake_hold_depth_ > 0) --wake_hold_depth_;
+  if (wake_hold_depth_ == 0 && wake_pending_) {
+    wake_pending_ = false;
+    if (base_ != nullptr) wake_readers();
+  }
 }
 
 bool VirtualBus::passes_filters(const CanFrame& frame) const noexcept {

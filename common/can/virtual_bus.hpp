@@ -25,6 +25,8 @@
 /// - Wake-ups: after publishing, a writer increments a 32-bit futex word and, if any reader is
 ///   waiting (a counter in the header), wakes them with FUTEX_WAKE. Readers block in FUTEX_WAIT
 ///   with a timeout, so receive latency is one futex wake-up (tens of microseconds), no polling.
+///   Between hold_wakeups() and release_wakeups() the FUTEX_WAKE waits for the release, so a
+///   burst (RPDOs + SYNC, or the PDOs answering a SYNC) costs each sleeping reader one wake-up.
 ///
 /// Injected faults (per receiving node, seeded RNG, for tests and the simulator)
 /// - loss: a frame is not delivered to this node (counted in injected_loss);
@@ -105,6 +107,8 @@ class VirtualBus final : public CanBus {
   void close() noexcept override;
   bool is_open() const noexcept override { return base_ != nullptr; }
   CanStatus send(const CanFrame& frame) noexcept override;
+  void hold_wakeups() noexcept override { ++wake_hold_depth_; }
+  void release_wakeups() noexcept override;
   Result<CanFrame, CanErrc> receive(std::chrono::nanoseconds timeout) noexcept override;
   int poll_fd() const noexcept override { return -1; }
   BusStatus status() const noexcept override { return status_; }
@@ -132,6 +136,7 @@ class VirtualBus final : public CanBus {
 
   void ingest() noexcept;
   void accept(const CanFrame& frame, std::uint32_t sender, std::uint64_t seq) noexcept;
+  void wake_readers() noexcept;
   void advance_model(std::int64_t now_ns) noexcept;
   void enqueue(CanFrame frame, std::int64_t sent_or_end_ns) noexcept;
   bool passes_filters(const CanFrame& frame) const noexcept;
@@ -139,6 +144,8 @@ class VirtualBus final : public CanBus {
   double uniform01() noexcept;
   void fail(CanErrc errc, int err) noexcept;
 
+  int wake_hold_depth_ = 0;     // > 0: send() defers FUTEX_WAKE to release_wakeups()
+  bool wake_pending_ = false;   // a frame was published while held
   VirtualBusConfig config_;
   BusStatus status_;
   BusCounters counters_;

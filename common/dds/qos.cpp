@@ -59,9 +59,13 @@ void common(Qos& q, const TopicClassQos& c, TopicClass cls) {
 fdds::DataWriterQos writer_qos(const QosConfig& config, TopicClass cls) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
   common(q, class_qos(config, cls), cls);
-  if (cls == TopicClass::kRealTime) {
-    // Synchronous publication: the sample leaves from the calling (real-time) thread, no
-    // hand-over to Fast DDS's asynchronous thread.
+  if (cls == TopicClass::kRealTime || cls == TopicClass::kStatus) {
+    // Synchronous publication: the sample leaves from the calling thread (the publisher
+    // thread, the status thread), no hand-over to Fast DDS's asynchronous thread. Status
+    // (small, 1 Hz) must not use it: in a real-time participant that thread inherits the io
+    // priority, and Fast DDS 2.9's flow controller spins on it (perf: mutex lock/unlock in
+    // FlowControllerImpl) while a reader lags, which starved every SCHED_OTHER thread of the
+    // machine for up to the RT throttling limit (950 ms) - docs/architecture.md.
     q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
   } else {
     // Large, reliable samples (IntentModel, CycleRecord) may need fragmenting over UDP.

@@ -43,6 +43,11 @@ CanMaster::CanMaster(const can::FrameMap& map, const MasterConfig& config,
   if (tpdo_pdos_.size() > 64) {
     throw std::invalid_argument("CanMaster: more than 64 TPDOs in the frame map");
   }
+  tpdo_bus_mask_.assign(buses_.size(), 0);
+  for (std::size_t k = 0; k < tpdo_pdos_.size(); ++k) {
+    const std::size_t bus = map_.pdos()[tpdo_pdos_[k]].bus;
+    if (bus < tpdo_bus_mask_.size()) tpdo_bus_mask_[bus] |= std::uint64_t{1} << k;
+  }
 }
 
 void CanMaster::send(std::size_t bus, const can::CanFrame& frame) noexcept {
@@ -89,7 +94,9 @@ std::uint64_t CanMaster::send_commands_and_sync(const JointVector& torque_nm,
     image_.target_torque_nm[j] = lsb > 0.0 ? std::trunc(t / lsb) * lsb : t;
     image_.controlword[j] = cia402_[j].step(image_.statusword[j]);
   }
-  // RPDOs first: the drives apply what they hold at the SYNC that follows.
+  // RPDOs first: the drives apply what they hold at the SYNC that follows. The whole burst
+  // costs the devices one wake-up per bus (the virtual bus; SocketCAN ignores the hold).
+  for (auto* bus : buses_) bus->hold_wakeups();
   for (std::size_t i = 0; i < map_.pdos().size(); ++i) {
     const can::PdoSpec& pdo = map_.pdos()[i];
     if (pdo.direction != can::PdoDirection::kRpdo || !pdo.due(seq_)) continue;
@@ -105,6 +112,7 @@ std::uint64_t CanMaster::send_commands_and_sync(const JointVector& torque_nm,
   const can::CanFrame sync_frame = can::encode_sync(sync);
   sync_ns_ = now_ns;
   for (std::size_t b = 0; b < buses_.size(); ++b) send(b, sync_frame);
+  for (auto* bus : buses_) bus->release_wakeups();
 
   // Only the every-SYNC TPDOs are waited for: a device counts SYNCs from when it became
   // operational, so the phase of an every-Nth PDO is the device's, not ours.
@@ -229,11 +237,19 @@ bool CanMaster::collect(std::int64_t deadline_ns) noexcept {
     const std::int64_t now = rt::now_ns();
     if (now >= deadline_ns) break;
     if (!any) {
-      // Wait on bus 0 (the drives' TPDOs come last there); a short slice keeps the other bus
-      // served too.
-      const std::int64_t slice = std::min<std::int64_t>(deadline_ns - now, 50'000);
-      auto r = buses_[0]->receive(nanoseconds(slice));
-      if (r) handle(0, r.value(), rt::now_ns());
+      // Wait, until the deadline, on a bus whose TPDOs are still missing: the cycle needs that
+      // bus's frames anyway, and what arrives on the others meanwhile is drained afterwards.
+      // (Short slices on one bus cost a wake-up each on a virtualised CPU.)
+      std::size_t wait_bus = 0;
+      for (std::size_t b = 0; b < buses_.size(); ++b) {
+        const std::uint64_t m = expected_mask_ & tpdo_bus_mask_[b];
+        if ((arrived_mask_ & m) != m) {
+          wait_bus = b;
+          break;
+        }
+      }
+      auto r = buses_[wait_bus]->receive(nanoseconds(deadline_ns - now));
+      if (r) handle(wait_bus, r.value(), rt::now_ns());
     }
   }
   const bool complete = (arrived_mask_ & expected_mask_) == expected_mask_;

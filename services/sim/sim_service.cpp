@@ -15,7 +15,10 @@ namespace exo::sim_service {
 namespace {
 enum Event : std::uint16_t { kEvFault = 1, kEvBoot };
 // The physics is stepped at least this often even without bus traffic.
-constexpr std::int64_t kMaxStepNs = 200'000;  // 5 kHz
+// Longest wait for a frame: faults, heartbeats and the drives' state machines run at this
+// resolution; the physics and the ground-truth rows do not depend on it.
+constexpr std::int64_t kMaxWaitNs = 1'000'000;
+constexpr std::int64_t kMaxRowsCaughtUp = 50;  // ground-truth rows written after a stall
 }  // namespace
 
 SimServiceConfig SimServiceConfig::from_config(const config::Node& root,
@@ -154,11 +157,33 @@ void SimService::writer_loop() {
   (void)truth_log_->flush();
 }
 
-void SimService::step_to(std::int64_t now_ns) noexcept {
-  const std::int64_t dt = now_ns - last_step_ns_;
+void SimService::advance_to(std::int64_t t_ns) noexcept {
+  const std::int64_t dt = t_ns - last_step_ns_;
   if (dt <= 0) return;
   sim_->step(rt::ns_to_s(dt));
-  last_step_ns_ = now_ns;
+  last_step_ns_ = t_ns;
+}
+
+void SimService::step_to(std::int64_t now_ns) noexcept {
+  // Ground-truth rows at their own instants, integrated up to each: the rate of the log does
+  // not decide how often this thread wakes. After a stall only the last rows are kept.
+  if (truth_log_) {
+    if (now_ns - next_row_ns_ > kMaxRowsCaughtUp * row_period_ns_)
+      next_row_ns_ = now_ns - kMaxRowsCaughtUp * row_period_ns_;
+    while (next_row_ns_ <= now_ns) {
+      advance_to(next_row_ns_);
+      sim::GroundTruth row = sim_->truth();
+      row.mono_ns = next_row_ns_;
+      row.sync_count = devices_->counters().actuator_syncs;
+      row.sync_counter = devices_->counters().last_actuator_sync_counter;
+      if (!truth_queue_.push(row)) {
+        truth_dropped_.fetch_add(1, std::memory_order_relaxed);
+        c_truth_rows_dropped_->fetch_add(1, std::memory_order_relaxed);
+      }
+      next_row_ns_ += row_period_ns_;
+    }
+  }
+  advance_to(now_ns);
 }
 
 void SimService::apply_faults(std::int64_t now_ns) noexcept {
@@ -207,17 +232,28 @@ std::int64_t SimService::update(std::int64_t now_ns) noexcept {
     rt_log_->record(kEvBoot, now_ns);
   }
   apply_faults(now_ns);
-  const std::int64_t until = last_step_ns_ + kMaxStepNs;
-  for (;;) {
-    const std::int64_t now = rt::now_ns();
-    const std::int64_t wait = until - now;
-    if (wait <= 0) break;
-    // Block on the actuator bus (the drives' RPDOs and SYNC); the sensor bus is drained at once.
-    auto r = buses_[0]->receive(std::chrono::nanoseconds(wait));
-    if (r) {
-      step_to(rt::now_ns());  // the frame acts on the state of this instant
-      devices_->on_frame(0, r.value(), rt::now_ns());
+  // Block on the actuator bus (the drives' RPDOs and SYNC) until a frame or kMaxWaitNs.
+  const std::int64_t wait = std::max<std::int64_t>(now_ns + kMaxWaitNs - rt::now_ns(), 0);
+  auto first = buses_[0]->receive(std::chrono::nanoseconds(wait));
+  if (first) {
+    // Everything that has arrived on either bus is handled in one pass, and the answers (the
+    // PDOs each SYNC asks for) reach exo_can_io with one wake-up per bus.
+    for (auto& bus : buses_) bus->hold_wakeups();
+    step_to(rt::now_ns());  // the frame acts on the state of this instant
+    devices_->on_frame(0, first.value(), rt::now_ns());
+    for (bool any = true; any;) {
+      any = false;
+      for (std::size_t b = 0; b < buses_.size(); ++b) {
+        for (auto f = buses_[b]->receive(std::chrono::nanoseconds(0)); f;
+             f = buses_[b]->receive(std::chrono::nanoseconds(0))) {
+          step_to(rt::now_ns());
+          devices_->on_frame(b, f.value(), rt::now_ns());
+          any = true;
+        }
+      }
     }
+    for (auto& bus : buses_) bus->release_wakeups();
+  } else {
     for (std::size_t b = 1; b < buses_.size(); ++b) {
       for (auto f = buses_[b]->receive(std::chrono::nanoseconds(0)); f;
            f = buses_[b]->receive(std::chrono::nanoseconds(0))) {
@@ -229,18 +265,6 @@ std::int64_t SimService::update(std::int64_t now_ns) noexcept {
   const std::int64_t now = rt::now_ns();
   step_to(now);
   devices_->tick(now);
-  if (truth_log_ && now >= next_row_ns_) {
-    sim::GroundTruth row = sim_->truth();
-    row.mono_ns = now;
-    row.sync_count = devices_->counters().actuator_syncs;
-    row.sync_counter = devices_->counters().last_actuator_sync_counter;
-    if (!truth_queue_.push(row)) {
-      truth_dropped_.fetch_add(1, std::memory_order_relaxed);
-      c_truth_rows_dropped_->fetch_add(1, std::memory_order_relaxed);
-    }
-    next_row_ns_ += row_period_ns_;
-    if (next_row_ns_ < now) next_row_ns_ = now + row_period_ns_;
-  }
   const io::EmulatorCounters& c = devices_->counters();
   c_frames_in_->store(c.frames_in, std::memory_order_relaxed);
   c_frames_out_->store(c.frames_out, std::memory_order_relaxed);

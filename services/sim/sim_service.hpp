@@ -47,7 +47,9 @@ class SimService final : public service::Service {
   void shutdown() noexcept override;
 
  private:
+  /// Integrates to now_ns, writing the ground-truth rows due on the way.
   void step_to(std::int64_t now_ns) noexcept;
+  void advance_to(std::int64_t t_ns) noexcept;
   void apply_faults(std::int64_t now_ns) noexcept;
   void writer_loop();
 

@@ -58,9 +58,15 @@ run_transport() {
     > "$logs/monitor.jsonl" 2>/dev/null &
   local monitor=$!
   EXO_LOG_DIR="$logs" "$ROOT/deploy/launch.sh" --bin "$BUILD/bin" --config-dir "$deploy/config" \
-    --seconds $((WARMUP + SECONDS_TO_MEASURE)) --log-dir "$logs" \
+    --seconds $((WARMUP + SECONDS_TO_MEASURE + 3)) --log-dir "$logs" \
     --services "${SERVICES[*]}" > "$logs/launch.out" 2>&1 &
   local launcher=$!
+  # The window opens WARMUP s after the last service is active (the launcher starts them one
+  # after the other, each once the previous one is up).
+  for _ in $(seq 600); do
+    (($(grep -c " active (pid " "$logs/launch.out" 2>/dev/null || true) >= ${#SERVICES[@]})) && break
+    sleep 0.1
+  done
   sleep "$WARMUP"
   declare -A pid0 t0
   for s in "${SERVICES[@]}"; do

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cstdio>
@@ -112,6 +113,58 @@ TEST(VirtualBus, DeliversToOthersButNotToTheSender) {
   EXPECT_EQ(a.counters().tx_frames, 1U);
   EXPECT_EQ(b.counters().rx_frames, 1U);
   EXPECT_EQ(a.status().state, BusState::kErrorActive);
+}
+
+// A burst sent with held wake-ups is visible at once to a reader that looks, but wakes a
+// sleeping reader only at the release (nested holds: at the outermost); without a hold the
+// sleeper wakes at the first frame.
+TEST(VirtualBus, HeldWakeupsWakeASleepingReaderOnceAtTheRelease) {
+  UniqueBus bus("hold");
+  VirtualBus writer(bus.config());
+  VirtualBus sleeper(bus.config());
+  VirtualBus looker(bus.config());
+  ASSERT_TRUE(writer.open());
+  ASSERT_TRUE(sleeper.open());
+  ASSERT_TRUE(looker.open());
+
+  std::atomic<std::int64_t> woke_ns{0};
+  std::vector<CanFrame> got;
+  std::thread reader([&] {
+    auto f = sleeper.receive(5s);
+    woke_ns = now_ns();
+    if (f) got.push_back(*f);
+    while (auto g = sleeper.receive(0ns)) got.push_back(*g);
+  });
+  std::this_thread::sleep_for(100ms);  // the reader is asleep in FUTEX_WAIT by now
+  writer.hold_wakeups();
+  writer.hold_wakeups();
+  for (std::uint32_t i = 0; i < 3; ++i) ASSERT_TRUE(writer.send(numbered(0x181, i)));
+  // Published already: a reader that looks finds all three.
+  std::vector<CanFrame> seen;
+  while (auto f = looker.receive(0ns)) seen.push_back(*f);
+  EXPECT_EQ(seen.size(), 3U);
+  std::this_thread::sleep_for(150ms);
+  writer.release_wakeups();  // inner: still held
+  std::this_thread::sleep_for(150ms);
+  const std::int64_t released_ns = now_ns();
+  writer.release_wakeups();
+  reader.join();
+  EXPECT_GE(woke_ns.load(), released_ns) << "woken before the outermost release";
+  EXPECT_LT(woke_ns.load() - released_ns, 1'000'000'000) << "not woken by the release";
+  ASSERT_EQ(got.size(), 3U);
+  for (std::uint32_t i = 0; i < 3; ++i) EXPECT_EQ(seq_of(got[i]), i);
+
+  // No hold: the sleeper wakes at the frame, long before its timeout.
+  std::thread again([&] {
+    const std::int64_t t0 = now_ns();
+    auto f = sleeper.receive(5s);
+    woke_ns = now_ns() - t0;
+    EXPECT_TRUE(f);
+  });
+  std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(writer.send(numbered(0x181, 9)));
+  again.join();
+  EXPECT_LT(woke_ns.load(), 2'000'000'000);
 }
 
 TEST(VirtualBus, RejectsInvalidFramesAndClosedUse) {
