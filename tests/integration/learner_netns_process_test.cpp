@@ -478,6 +478,7 @@ double seconds_since(std::int64_t t0) { return static_cast<double>(rt::now_ns() 
 // Everything both cases share: namespaces, configuration, the processes, the observer.
 class LearnerNetns : public ::testing::Test {
  protected:
+  void learn_ride_out_an_outage_and_resume();
   // Returns false (and the test has been skipped or failed) when it cannot run.
   bool bring_up(Discovery discovery) {
     if (geteuid() != 0) {
@@ -606,17 +607,8 @@ class LearnerNetns : public ::testing::Test {
 };
 
 // Learning across the link; an 8 s outage the loop rides out on the last accepted policy;
-// learning resumes.
-// Disabled in CI: it passed in 14 of 19 runs on this 2-core VM. Failures: discovery with
-// unicast initial peers never completed (1 run; not understood; the failure output lists both
-// namespaces' sockets and UDP counters); exo_gait_phase's deadline misses rose during the outage
-// (1 run, cause not isolated); marginal misses of the load-sensitive thresholds (3 runs).
-// docs/reliability.md. Run it with --gtest_also_run_disabled_tests.
-TEST_F(LearnerNetns, DISABLED_LearnsAcrossTheLinkTheLoopRidesOutAnOutageAndLearningResumes) {
-  if (!bring_up(Discovery::kInitialPeers)) {
-    if (!skip_.empty()) GTEST_SKIP() << skip_;
-    return;
-  }
+// learning resumes. Called by the tests below once the system is up.
+void LearnerNetns::learn_ride_out_an_outage_and_resume() {
   ASSERT_TRUE(wait_learning(2, 50s));
   print_and_check_packet_rates(4s);
 
@@ -742,17 +734,28 @@ TEST_F(LearnerNetns, DISABLED_LearnsAcrossTheLinkTheLoopRidesOutAnOutageAndLearn
   std::printf("[%5.1f s] done\n", seconds_since(t0_));
 }
 
+// With unicast initial peers. Disabled in CI: discovery never completed in about 1 of 5 runs
+// (session 3: 1 of 19; session 4: 1 of 3, after the stall fix below); not understood. The
+// failure output lists both namespaces' sockets and UDP counters. Before session 4 the loop
+// also degraded in some runs; that was Fast DDS's flow-controller thread spinning at the io
+// priority (docs/architecture.md), now gone. Run it with --gtest_also_run_disabled_tests.
+TEST_F(LearnerNetns, DISABLED_LearnsAcrossTheLinkTheLoopRidesOutAnOutageAndLearningResumes) {
+  if (!bring_up(Discovery::kInitialPeers)) {
+    if (!skip_.empty()) GTEST_SKIP() << skip_;
+    return;
+  }
+  learn_ride_out_an_outage_and_resume();
+}
+
 // fast-discovery-server in the real-time namespace; the learner and the two learner-link
 // participants are its clients. (It first failed twice over: the server crashed on our
 // TypeObjects, and a whitelisted client on the server's host needs loopback; participant.cpp.)
-TEST_F(LearnerNetns, LearnsAcrossTheLinkWithADiscoveryServer) {
+TEST_F(LearnerNetns, WithADiscoveryServerLearnsTheLoopRidesOutAnOutageAndLearningResumes) {
   if (!bring_up(Discovery::kServer)) {
     if (!skip_.empty()) GTEST_SKIP() << skip_;
     return;
   }
-  ASSERT_TRUE(wait_learning(1, 50s));
-  print_and_check_packet_rates(4s);
-  std::printf("[%5.1f s] done\n", seconds_since(t0_));
+  learn_ride_out_an_outage_and_resume();
 }
 
 }  // namespace
