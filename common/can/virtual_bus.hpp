@@ -144,8 +144,8 @@ class VirtualBus final : public CanBus {
   double uniform01() noexcept;
   void fail(CanErrc errc, int err) noexcept;
 
-  int wake_hold_depth_ = 0;     // > 0: send() defers FUTEX_WAKE to release_wakeups()
-  bool wake_pending_ = false;   // a frame was published while held
+  int wake_hold_depth_ = 0;    // > 0: send() defers FUTEX_WAKE to release_wakeups()
+  bool wake_pending_ = false;  // a frame was published while held
   VirtualBusConfig config_;
   BusStatus status_;
   BusCounters counters_;

@@ -129,7 +129,7 @@ class CanMaster {
   bool started_ = false;
   std::uint64_t expected_mask_ = 0;  // bit per TPDO index (tpdo_index_) due this cycle
   std::uint64_t arrived_mask_ = 0;
-  std::vector<std::uint16_t> tpdo_pdos_;  // pdo index of each TPDO, position = bit
+  std::vector<std::uint16_t> tpdo_pdos_;      // pdo index of each TPDO, position = bit
   std::vector<std::uint64_t> tpdo_bus_mask_;  // per bus: the bits of its TPDOs
   MasterCounters counters_;
 };
