@@ -14,7 +14,6 @@ namespace exo::sim_service {
 
 namespace {
 enum Event : std::uint16_t { kEvFault = 1, kEvBoot };
-// The physics is stepped at least this often even without bus traffic.
 // Longest wait for a frame: faults, heartbeats and the drives' state machines run at this
 // resolution; the physics and the ground-truth rows do not depend on it.
 constexpr std::int64_t kMaxWaitNs = 1'000'000;
@@ -235,33 +234,25 @@ std::int64_t SimService::update(std::int64_t now_ns) noexcept {
   // Block on the actuator bus (the drives' RPDOs and SYNC) until a frame or kMaxWaitNs.
   const std::int64_t wait = std::max<std::int64_t>(now_ns + kMaxWaitNs - rt::now_ns(), 0);
   auto first = buses_[0]->receive(std::chrono::nanoseconds(wait));
+  // Everything that has arrived on either bus is handled in one pass, and the answers (the
+  // PDOs each SYNC asks for) reach exo_can_io with one wake-up per bus.
+  for (auto& bus : buses_) bus->hold_wakeups();
   if (first) {
-    // Everything that has arrived on either bus is handled in one pass, and the answers (the
-    // PDOs each SYNC asks for) reach exo_can_io with one wake-up per bus.
-    for (auto& bus : buses_) bus->hold_wakeups();
     step_to(rt::now_ns());  // the frame acts on the state of this instant
     devices_->on_frame(0, first.value(), rt::now_ns());
-    for (bool any = true; any;) {
-      any = false;
-      for (std::size_t b = 0; b < buses_.size(); ++b) {
-        for (auto f = buses_[b]->receive(std::chrono::nanoseconds(0)); f;
-             f = buses_[b]->receive(std::chrono::nanoseconds(0))) {
-          step_to(rt::now_ns());
-          devices_->on_frame(b, f.value(), rt::now_ns());
-          any = true;
-        }
-      }
-    }
-    for (auto& bus : buses_) bus->release_wakeups();
-  } else {
-    for (std::size_t b = 1; b < buses_.size(); ++b) {
+  }
+  for (bool any = true; any;) {
+    any = false;
+    for (std::size_t b = 0; b < buses_.size(); ++b) {
       for (auto f = buses_[b]->receive(std::chrono::nanoseconds(0)); f;
            f = buses_[b]->receive(std::chrono::nanoseconds(0))) {
         step_to(rt::now_ns());
         devices_->on_frame(b, f.value(), rt::now_ns());
+        any = true;
       }
     }
   }
+  for (auto& bus : buses_) bus->release_wakeups();
   const std::int64_t now = rt::now_ns();
   step_to(now);
   devices_->tick(now);
