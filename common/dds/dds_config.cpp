@@ -85,6 +85,7 @@ DdsConfig DdsConfig::from_config(const config::Node& node, const std::string& de
     if (!ok) node.fail("discovery_server", "expected ipv4:port, got '" + c.discovery_server + "'");
   }
   c.participant_lease_s = node.get_or_in("participant_lease_s", c.participant_lease_s, 0.5, 3600.0);
+  c.network_wait_s = node.get_or_in("network_wait_s", c.network_wait_s, 0.0, 600.0);
   if (auto q = node.child_if("qos")) {
     if (auto n = q->child_if("realtime")) c.qos.realtime = class_from_config(*n, c.qos.realtime);
     if (auto n = q->child_if("state")) c.qos.state = class_from_config(*n, c.qos.state);

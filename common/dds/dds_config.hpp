@@ -53,7 +53,10 @@ struct DdsConfig {
   std::vector<std::string> initial_peers;   ///< `initial_peers`: unicast discovery peers
   std::string discovery_server;             ///< `discovery_server`: "ip:port" of a Fast DDS server
   double participant_lease_s = 5.0;  ///< `participant_lease_s`: a dead host is unmatched after
-  QosConfig qos;                     ///< `qos`: per topic class
+  /// `network_wait_s`: how long a participant meant for other hosts (network_wait.hpp) waits at
+  /// creation for its interfaces to run before it gives up; 0 = do not wait.
+  double network_wait_s = 30.0;
+  QosConfig qos;  ///< `qos`: per topic class
 
   /// Reads the `dds:` node; `default_name` names the participant when the key is absent.
   static DdsConfig from_config(const config::Node& node, const std::string& default_name);

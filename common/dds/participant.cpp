@@ -7,8 +7,14 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
+
+#include "dds/network_wait.hpp"
 
 #include "exo_types/register_type_objects.h"
 
@@ -76,9 +82,33 @@ void apply_discovery(const DdsConfig& c, fdds::DomainParticipantQos& qos) {
   }
 }
 
+// Blocks until the interfaces a participant for other hosts needs are running (see
+// network_wait.hpp for why); throws when they are not after config.network_wait_s.
+void wait_for_network(const DdsConfig& config) {
+  if (!needs_network(config)) return;
+  NetworkState state = network_state();
+  if (state.ready) return;
+  spdlog::warn("event=network_wait participant={} wait_s={} reason=\"{}\"", config.participant_name,
+               config.network_wait_s, state.detail);
+  const auto until =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(config.network_wait_s);
+  while (!state.ready && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    state = network_state();
+  }
+  if (!state.ready) {
+    throw std::runtime_error(
+        "no network for DDS participant " + config.participant_name + " after " +
+        std::to_string(config.network_wait_s) + " s (dds.network_wait_s): " + state.detail +
+        "; Fast DDS would advertise only 127.0.0.1 and no other host could reach it");
+  }
+  spdlog::info("event=network_ready participant={} {}", config.participant_name, state.detail);
+}
+
 }  // namespace
 
 Participant::Participant(const DdsConfig& config) : config_(config) {
+  wait_for_network(config);
   exo_register_type_objects();
   // Intra-process delivery runs the reader's side (whose history allocates per sample in Fast
   // DDS 2.9) on the writing thread. Services are one per process, so nothing is lost by turning

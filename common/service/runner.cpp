@@ -62,7 +62,10 @@ std::string help_text(const ServiceInfo& info) {
     << "  dds:    domain_id (0), participant_name (the service name), transport (shm | udp |\n"
     << "          both | profile; shm), profile_file, profile_name, shm_segment_kib (2048),\n"
     << "          udp_interfaces ([]), initial_peers ([]), discovery_server (\"ip:port\"),\n"
-    << "          participant_lease_s (5), qos: {realtime|state|records|status: {deadline_ms,\n"
+    << "          participant_lease_s (5), network_wait_s (30: without udp_interfaces, a UDP\n"
+    << "          participant with a remote peer or server waits this long at start for a\n"
+    << "          running non-loopback interface, then fails), qos: {realtime|state|records|\n"
+    << "          status: {deadline_ms,\n"
     << "          liveliness_lease_ms, history_depth, data_sharing (off | on)}}\n"
     << "          FASTRTPS_DEFAULT_PROFILES_FILE is honoured by Fast DDS itself.\n"
     << "  status: period_s (1.0): ServiceStatus publication period\n";

@@ -734,12 +734,15 @@ void LearnerNetns::learn_ride_out_an_outage_and_resume() {
   std::printf("[%5.1f s] done\n", seconds_since(t0_));
 }
 
-// With unicast initial peers. Disabled in CI: discovery never completed in about 1 of 5 runs
-// (session 3: 1 of 19; session 4: 1 of 3, after the stall fix below); not understood. The
-// failure output lists both namespaces' sockets and UDP counters. Before session 4 the loop
-// also degraded in some runs; that was Fast DDS's flow-controller thread spinning at the io
-// priority (docs/architecture.md), now gone. Run it with --gtest_also_run_disabled_tests.
-TEST_F(LearnerNetns, DISABLED_LearnsAcrossTheLinkTheLoopRidesOutAnOutageAndLearningResumes) {
+// With unicast initial peers. This failed to discover in about 1 run of 5 (sessions 3-5)
+// until the cause was found: the learner starts within a second of the veth coming up, before
+// the kernel reports its carrier, and Fast DDS 2.9, which skips interfaces that are not
+// IFF_RUNNING, then advertised only 127.0.0.1 (captured: the learner's DATA(p) carried
+// 127.0.0.1 locators and the loopback host id 0x7f01); the real-time side drops loopback
+// locators of another host, so the learner reached it but it never reached the learner. A
+// participant for other hosts now waits for a running interface (dds/network_wait.hpp); this
+// test starts the learner that early on purpose.
+TEST_F(LearnerNetns, LearnsAcrossTheLinkTheLoopRidesOutAnOutageAndLearningResumes) {
   if (!bring_up(Discovery::kInitialPeers)) {
     if (!skip_.empty()) GTEST_SKIP() << skip_;
     return;

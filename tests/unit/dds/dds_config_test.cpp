@@ -3,10 +3,17 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 
+#include <fcntl.h>
+#include <sched.h>
+#include <unistd.h>
+
+#include "dds/network_wait.hpp"
 #include "dds/participant.hpp"
 #include "dds/qos.hpp"
 #include "process.hpp"
@@ -149,6 +156,80 @@ TEST(Transports, ConfiguredTransportsAreTheOnlyOnes) {
   Participant both(c);
   EXPECT_TRUE(has_transport<UDPv4TransportDescriptor>(both));
   EXPECT_TRUE(has_transport<SharedMemTransportDescriptor>(both));
+}
+
+TEST(NetworkWait, OnlyAParticipantForOtherHostsWithoutAWhitelistWaits) {
+  DdsConfig c;
+  c.transport = Transport::kUdp;
+  EXPECT_FALSE(needs_network(c)) << "no peer: discovery by multicast, nothing to wait for";
+  c.initial_peers = {"127.0.0.1"};
+  EXPECT_FALSE(needs_network(c)) << "a peer on this host";
+  c.initial_peers = {"10.1.2.3"};
+  EXPECT_TRUE(needs_network(c));
+  c.udp_interfaces = {"10.1.2.4"};
+  EXPECT_FALSE(needs_network(c)) << "a whitelist: Fast DDS advertises the listed address";
+  c.udp_interfaces.clear();
+  c.transport = Transport::kSharedMemory;
+  EXPECT_FALSE(needs_network(c));
+  c.transport = Transport::kBoth;
+  c.initial_peers.clear();
+  c.discovery_server = "10.1.2.3:11811";
+  EXPECT_TRUE(needs_network(c));
+  c.discovery_server = "127.0.0.1:11811";
+  EXPECT_FALSE(needs_network(c));
+}
+
+// In a namespace whose only non-loopback interface has no carrier (a veth whose peer is down),
+// a participant for another host waits and then fails naming the setting; once the link runs it
+// is created. Needs root (ip netns); skips otherwise.
+TEST(NetworkWait, AParticipantForAnotherHostWaitsForARunningInterface) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root (ip netns, veth)";
+  const std::string ns = "exo_nw_" + std::to_string(getpid());
+  const auto ip = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), "/usr/sbin/ip");
+    return test::run_command(args, std::chrono::seconds(10)).exit_code == 0;
+  };
+  if (!ip({"netns", "add", ns})) GTEST_SKIP() << "ip netns refused";
+  struct Cleanup {
+    std::function<void()> f;
+    ~Cleanup() { f(); }
+  } cleanup{[&] { (void)ip({"netns", "del", ns}); }};
+  ASSERT_TRUE(ip({"-n", ns, "link", "add", "nwa", "type", "veth", "peer", "name", "nwb"}));
+  ASSERT_TRUE(ip({"-n", ns, "addr", "add", "10.78.0.1/24", "dev", "nwa"}));
+  ASSERT_TRUE(ip({"-n", ns, "link", "set", "lo", "up"}));
+  ASSERT_TRUE(ip({"-n", ns, "link", "set", "nwa", "up"}));  // nwb down: nwa has no carrier
+
+  const int self = open("/proc/thread-self/ns/net", O_RDONLY | O_CLOEXEC);
+  const int target = open(("/var/run/netns/" + ns).c_str(), O_RDONLY | O_CLOEXEC);
+  ASSERT_GE(self, 0);
+  ASSERT_GE(target, 0);
+  ASSERT_EQ(setns(target, CLONE_NEWNET), 0);
+  close(target);
+  struct Back {
+    int fd;
+    ~Back() {
+      (void)setns(fd, CLONE_NEWNET);
+      close(fd);
+    }
+  } back{self};
+
+  EXPECT_FALSE(network_state().ready) << network_state().detail;
+  DdsConfig c;
+  c.domain_id = test::unique_domain_id();
+  c.transport = Transport::kUdp;
+  c.initial_peers = {"10.78.0.2"};
+  c.network_wait_s = 0.3;
+  try {
+    Participant p(c);
+    ADD_FAILURE() << "created without a running interface";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("dds.network_wait_s"), std::string::npos) << e.what();
+  }
+
+  ASSERT_TRUE(ip({"-n", ns, "link", "set", "nwb", "up"}));
+  c.network_wait_s = 10.0;  // the carrier comes up within about a second (linkwatch)
+  Participant p(c);
+  EXPECT_TRUE(network_state().ready);
 }
 
 }  // namespace
