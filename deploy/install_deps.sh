@@ -8,7 +8,7 @@ PACKAGES=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libspdlog-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  iproute2 procps
+  iproute2 procps gnuplot-nox python3
 )
 # Optional extras for the test command: clang (libFuzzer target), clang-format.
 if [[ "${1:-}" == "--test" ]]; then

@@ -14,19 +14,19 @@ JOBS=${JOBS:-$(nproc)}
 
 "$ROOT/deploy/install_deps.sh" --test
 
-configure() {  # dir, extra args...
-  local dir=$1; shift
+configure() {  # dir, optimisation level, extra args...
+  local dir=$1 opt=$2; shift 2
   # -g1: line tables only. Backtraces and sanitizer reports keep function names and lines, and
   # the Eigen-heavy sources compile ~35 % faster than with full -g (cmaes.cpp: 11.7 s vs 17.7 s).
   cmake -S "$ROOT" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DEXO_WERROR=ON \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" "$@" >/dev/null
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$opt -g1 -DNDEBUG" "$@" >/dev/null
 }
 
 # Shared-memory files a killed test process may have left behind.
 cleanup_shm() { fastdds shm clean >/dev/null 2>&1 || true; }
 
 echo "== build (warnings are errors)"
-configure "$ROOT/build"
+configure "$ROOT/build" -O2
 cmake --build "$ROOT/build" -j "$JOBS"
 cleanup_shm
 echo "== tests"
@@ -36,7 +36,9 @@ cleanup_shm
 
 if [[ "${EXO_SKIP_SANITIZE:-0}" != "1" ]]; then
   echo "== sanitizer build (ASan + UBSan), unit tests"
-  configure "$ROOT/build-sanitize" -DEXO_SANITIZE=ON -DEXO_BUILD_BENCH=OFF
+  # -O1, as the sanitizers' documentation recommends: it also compiles the Eigen-heavy sources
+  # faster than -O2, and this stage is a second full compile inside CI's time.
+  configure "$ROOT/build-sanitize" -O1 -DEXO_SANITIZE=ON -DEXO_BUILD_BENCH=OFF
   # Only what the unit tests need (the services and the process tests are not run here).
   cmake --build "$ROOT/build-sanitize" -j "$JOBS" --target exo_unit_tests
   # new_delete_type_mismatch=0: Fast DDS 2.9 itself (RTPSReader's destructor, not our code)

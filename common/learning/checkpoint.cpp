@@ -92,6 +92,7 @@ void write_learner(Writer& w, const LearnerState& s) {
   w.vec("p_c", a.p_c);
   w.vec("p_sigma", a.p_sigma);
   w.mat("C", a.C);
+  w.vec("scale", a.scale);
   w.f64("last_mean_cost", a.last_mean_cost);
   w.u64("updates", a.updates);
   for (std::size_t i = 0; i < 4; ++i) w.u64("rng_word", s.rng.words[i]);
@@ -242,6 +243,7 @@ LearnerState read_learner(Reader& r) {
   a.p_c = r.vec("p_c");
   a.p_sigma = r.vec("p_sigma");
   a.C = r.mat("C");
+  a.scale = r.vec("scale");
   a.last_mean_cost = r.f64("last_mean_cost");
   a.updates = r.u64("updates");
   for (std::size_t i = 0; i < 4; ++i) s.rng.words[i] = r.u64("rng_word");

@@ -21,7 +21,7 @@
 namespace exo::learning {
 
 /// Version this build writes and the only one it reads.
-inline constexpr std::uint32_t kCheckpointVersion = 1;
+inline constexpr std::uint32_t kCheckpointVersion = 2;  // 2: adaptation scale (PI^BB)
 
 /// Why a checkpoint could not be written or read.
 struct CheckpointError {

@@ -99,6 +99,9 @@ void Learner::check_state() const {
   if (needs_c && (a.C.rows() != n || a.C.cols() != n)) {
     throw std::invalid_argument("learner state: covariance missing for this algorithm");
   }
+  if (algorithm_ == Algorithm::kPibb && (a.scale.size() != n || !(a.scale.array() > 0.0).all())) {
+    throw std::invalid_argument("learner state: PI^BB scale missing");
+  }
   if (algorithm_ == Algorithm::kCmaes && a.p_sigma.size() != n) {
     throw std::invalid_argument("learner state: CMA-ES path missing");
   }

@@ -9,6 +9,10 @@ namespace exo::learning {
 SearchState PibbUpdater::initial_state(const Distribution& distribution) const {
   SearchState s = Updater::initial_state(distribution);
   s.adaptation.C = distribution.A * distribution.A.transpose();
+  s.adaptation.scale = distribution.sigma * s.adaptation.C.diagonal().cwiseSqrt();
+  for (Eigen::Index i = 0; i < s.adaptation.scale.size(); ++i) {
+    if (!(s.adaptation.scale[i] > 0.0)) s.adaptation.scale[i] = 1.0;
+  }
   return s;
 }
 
@@ -34,7 +38,20 @@ SearchState PibbUpdater::update(const SearchState& current, const Batch& batch,
       (1.0 - params_.pibb_learning_rate) * old_cov + params_.pibb_learning_rate * weighted;
   cov = 0.5 * (cov + cov.transpose());
 
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+  // The eigenvalue floor (against premature collapse, as dmpbbo) acts on the covariance
+  // expressed in the initial distribution's per-parameter scale, not on the raw covariance: the
+  // parameters have different units (rad for shape weights, N m/rad for gains), and a floor at
+  // 1 % of the largest raw eigenvalue (a gain's variance, ~100 (N m/rad)^2) raised every shape
+  // weight's variance from 4e-4 rad^2 to ~1 rad^2 and compounded from update to update
+  // (measured in the one-knee experiment: exploration x10^5 in three updates, interaction force
+  // x8; docs/learning.md). In the initial scale the floor means the same whatever the units;
+  // on an isotropic start it is the raw floor as before.
+  const Eigen::VectorXd& d = current.adaptation.scale;
+  const Eigen::VectorXd d_inv = d.cwiseInverse();
+  Eigen::MatrixXd corr = d_inv.asDiagonal() * cov * d_inv.asDiagonal();
+  corr = 0.5 * (corr + corr.transpose());
+
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(corr);
   SearchState next = current;
   next.distribution.mean += step.delta;
   next.adaptation.updates += 1;
@@ -43,13 +60,13 @@ SearchState PibbUpdater::update(const SearchState& current, const Batch& batch,
     const double top = eig.eigenvalues().maxCoeff();
     const double floor = std::max(params_.pibb_min_eigen_ratio * top, top * 1e-14);
     const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(floor);
-    const Eigen::MatrixXd& B = eig.eigenvectors();
+    // cov' = D B Lambda B^T D; A = D B sqrt(Lambda) / sigma so that sigma^2 A A^T = cov'.
+    const Eigen::MatrixXd DB = d.asDiagonal() * eig.eigenvectors();
     const double sigma = current.distribution.sigma;
-    // A = B sqrt(Lambda) / sigma so that sigma^2 A A^T is the new covariance.
-    next.distribution.A = B * (lambda.cwiseSqrt() / sigma).asDiagonal();
-    next.distribution.A_inv =
-        (sigma * lambda.cwiseSqrt().cwiseInverse()).asDiagonal() * B.transpose();
-    next.adaptation.C = B * (lambda / s2).asDiagonal() * B.transpose();
+    next.distribution.A = DB * (lambda.cwiseSqrt() / sigma).asDiagonal();
+    next.distribution.A_inv = (sigma * lambda.cwiseSqrt().cwiseInverse()).asDiagonal() *
+                              eig.eigenvectors().transpose() * d_inv.asDiagonal();
+    next.adaptation.C = DB * (lambda / s2).asDiagonal() * DB.transpose();
   } else {
     kept = true;  // a degenerate estimate (all weight on the old mean): keep exploring as before
   }

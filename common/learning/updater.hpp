@@ -107,6 +107,9 @@ struct AdaptationState {
   /// Explicit shape covariance A A^T, kept only by the algorithms that need it (PI^2-CMA-ES
   /// full, CMA-ES, PI^BB); empty otherwise.
   Eigen::MatrixXd C;
+  /// PI^BB: standard deviation of each parameter in the initial distribution (its units), the
+  /// scale its eigenvalue floor is taken in; empty for the other algorithms.
+  Eigen::VectorXd scale;
   /// Cost of the mean of the previous batch (SuccessRule::kMeanImproved); NaN if none yet.
   double last_mean_cost = std::numeric_limits<double>::quiet_NaN();
   std::uint64_t updates = 0;  ///< updates applied so far

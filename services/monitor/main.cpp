@@ -67,13 +67,13 @@ class MonitorService final : public service::Service {
     const auto& l = s.loop();
     if (json_) {
       std::printf(
-          "{\"service\":\"%s\",\"instance\":\"%s\",\"state\":\"%s\",\"cycles\":%llu,\"overruns\":%"
-          "llu,"
+          "{\"service\":\"%s\",\"instance\":\"%s\",\"stamp_ns\":%lld,\"state\":\"%s\","
+          "\"cycles\":%llu,\"overruns\":%llu,"
           "\"latency_p50_us\":%.1f,\"latency_p99_us\":%.1f,\"latency_max_us\":%.1f,"
           "\"deadline_misses\":%llu,\"seq_gaps\":%llu,\"rejected\":%llu,\"liveliness_changes\":%"
           "llu",
-          s.service().c_str(), s.instance().c_str(), state_name(s.state()),
-          static_cast<unsigned long long>(l.cycles()),
+          s.service().c_str(), s.instance().c_str(), static_cast<long long>(s.stamp_ns()),
+          state_name(s.state()), static_cast<unsigned long long>(l.cycles()),
           static_cast<unsigned long long>(l.overruns()), l.latency_p50_us(), l.latency_p99_us(),
           l.latency_max_us(), static_cast<unsigned long long>(s.deadline_misses()),
           static_cast<unsigned long long>(s.seq_gaps()),
@@ -84,7 +84,13 @@ class MonitorService final : public service::Service {
         std::printf("%s\"%s\":%llu", i == 0 ? "" : ",", s.counters()[i].name().c_str(),
                     static_cast<unsigned long long>(s.counters()[i].value()));
       }
-      std::printf("},\"message\":\"%s\"}\n", s.message().c_str());
+      std::printf("},\"message\":\"");
+      for (const char* c = s.message().c_str(); *c != '\0'; ++c) {
+        if (*c == '"' || *c == '\\') std::putchar('\\');
+        if (static_cast<unsigned char>(*c) >= 0x20) std::putchar(*c);
+      }
+      std::printf("\"}\n");
+      std::fflush(stdout);  // a reader (deploy/demo.sh) follows the file line by line
       return;
     }
     std::printf(

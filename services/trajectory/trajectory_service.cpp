@@ -63,11 +63,16 @@ bool same_weights(const motion::Policy& a, const motion::Policy& b) {
 }
 
 // Imitation of a gait profile: each leg's joints are at phase 0 at that leg's own heel strike
-// (gait::PhaseEstimator's convention), and the profile's samples start at the heel strike, so
-// sample i of N lies at phase 2 pi i / N for both legs.
+// (gait::PhaseEstimator's convention, and the simulator's). The profile's samples start at its
+// phase 0, which is the heel strike only when `events.heel_strike` is 0: stair descent lands on
+// the forefoot and its heel strikes at 8 % of the cycle. So sample i of N lies at gait phase
+// 2 pi (i / N - heel_strike) for both legs. (Without the shift the stair-descent start policy ran
+// 0.5 rad out of phase: knee tracking error 0.18 rad RMS and 40 N RMS interaction force against
+// SAC's 7 N; docs/results.md, Experiment 2.)
 motion::ImitationResult imitate_profile(const motion::MotionConfig& config,
                                         const sim::GaitProfile& profile) {
   const std::size_t n = profile.knee_deg.size();
+  const double heel_strike = profile.events ? profile.events->heel_strike : 0.0;
   std::array<std::vector<motion::DemoSample>, kJoints> demos;
   for (std::size_t j = 0; j < kJoints; ++j) {
     const bool hip = j == 0 || j == 2;
@@ -80,7 +85,8 @@ motion::ImitationResult imitate_profile(const motion::MotionConfig& config,
         deg = profile.knee_deg[i];
       }
       demos[j].push_back(
-          {2.0 * M_PI * static_cast<double>(i) / static_cast<double>(n), deg * M_PI / 180.0});
+          {2.0 * M_PI * (static_cast<double>(i) / static_cast<double>(n) - heel_strike),
+           deg * M_PI / 180.0});
     }
   }
   const std::array<std::span<const motion::DemoSample>, kJoints> spans{demos[0], demos[1], demos[2],

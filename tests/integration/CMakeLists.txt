@@ -134,3 +134,14 @@ if(TARGET exo_learner AND TARGET exo_impedance AND TARGET exo_trajectory
   add_dependencies(test_learner_netns exo_sim exo_can_io exo_gait_phase exo_trajectory
     exo_impedance exo_learner)
 endif()
+
+# exo_experiment --distributed: a scenario file over the real processes, end to end.
+if(TARGET exo_experiment AND TARGET exo_learner AND TARGET exo_impedance AND TARGET exo_monitor)
+  exo_gtest(test_experiment_distributed SOURCES experiment_distributed_test.cpp
+    DEPS exo_test_process LABELS integration TIMEOUT 300)
+  target_compile_definitions(test_experiment_distributed PRIVATE
+    EXO_EXPERIMENT_BIN="$<TARGET_FILE:exo_experiment>"
+    EXO_BIN_DIR="$<TARGET_FILE_DIR:exo_sim>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_experiment_distributed exo_experiment exo_sim exo_can_io exo_gait_phase
+    exo_trajectory exo_impedance exo_learner exo_monitor)
+endif()

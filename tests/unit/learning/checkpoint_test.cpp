@@ -126,7 +126,8 @@ TEST_F(CheckpointTest, RefusesAnotherVersionAndForeignFiles) {
   std::string text = serialize_checkpoint(run(5).state());
   // Re-version and re-checksum, as a future build would write it.
   text = text.substr(0, text.rfind("checksum "));
-  text.replace(text.find(" 1\n"), 3, " 2\n");
+  const std::string now = " " + std::to_string(kCheckpointVersion) + "\n";
+  text.replace(text.find(now), now.size(), " " + std::to_string(kCheckpointVersion + 1) + "\n");
   char sum[32];
   std::snprintf(sum, sizeof sum, "%016llx", static_cast<unsigned long long>(fnv1a64(text)));
   text += std::string("checksum ") + sum + "\n";

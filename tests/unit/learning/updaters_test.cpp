@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "learning/learner.hpp"
+#include "learning/rng.hpp"
 #include "learning/task.hpp"
 #include "test_tasks.hpp"
 
@@ -88,6 +89,49 @@ TEST(Updaters, RejectMalformedBatches) {
     EXPECT_THROW((void)u->update(s, Batch{nan_cost, nan_cost.size(), 1.0}), std::invalid_argument)
         << algorithm_name(a);
   }
+}
+
+// PI^BB's covariance does not depend on the units of the parameters: scaling one coordinate
+// by 1000 (rad -> mrad, or a gain next to shape weights) scales its row and column of the
+// covariance by 1000 and leaves the other coordinates' exploration unchanged. (Its eigenvalue
+// floor once acted on the raw covariance and inflated the small-unit coordinates.)
+TEST(Pibb, CovarianceUpdateIsIndependentOfTheParametersUnits) {
+  const Eigen::Index n = 4;
+  UpdaterParams params;
+  const auto u = make_updater(Algorithm::kPibb, params, n);
+  const Eigen::Vector4d scale(1.0, 1.0, 1.0, 1000.0);
+  Eigen::VectorXd std0(n);
+  std0 << 0.02, 0.02, 0.02, 10.0;  // three shape weights and a gain
+  Distribution d;
+  d.mean = Eigen::VectorXd::Zero(n);
+  d.sigma = 1.0;
+  d.A = std0.asDiagonal();
+  d.A_inv = std0.cwiseInverse().asDiagonal();
+  Distribution ds = d;
+  ds.A = (scale.cwiseProduct(std0)).asDiagonal();
+  ds.A_inv = (scale.cwiseProduct(std0)).cwiseInverse().asDiagonal();
+  Rng rng(5);
+  std::vector<Rollout> batch, scaled;
+  for (int k = 0; k < 10; ++k) {
+    Eigen::VectorXd z(n);
+    for (Eigen::Index i = 0; i < n; ++i) z[i] = rng.normal();
+    const Eigen::VectorXd theta = std0.cwiseProduct(z);
+    const double cost = theta.head(3).squaredNorm() / 4e-4 + theta[3] * theta[3] / 100.0;
+    batch.push_back(Rollout{theta, CostBreakdown::scalar(cost)});
+    scaled.push_back(Rollout{scale.cwiseProduct(theta), CostBreakdown::scalar(cost)});
+  }
+  const SearchState a = u->update(u->initial_state(d), Batch{batch, batch.size(), 1.0});
+  const SearchState b = u->update(u->initial_state(ds), Batch{scaled, scaled.size(), 1.0});
+  const Eigen::MatrixXd ca = a.distribution.A * a.distribution.A.transpose();
+  const Eigen::MatrixXd cb = b.distribution.A * b.distribution.A.transpose();
+  const Eigen::MatrixXd back =
+      scale.cwiseInverse().asDiagonal() * cb * scale.cwiseInverse().asDiagonal();
+  EXPECT_LT((ca - back).norm(), 1e-9 * ca.norm());
+  // The shape weights' exploration stays at their own scale (4e-4 rad^2 initially), not the
+  // gain's.
+  for (Eigen::Index i = 0; i < 3; ++i) EXPECT_LT(ca(i, i), 1e-2) << i;
+  EXPECT_LT((a.distribution.A * a.distribution.A_inv - Eigen::MatrixXd::Identity(n, n)).norm(),
+            1e-9);
 }
 
 TEST(Learner, ReusesTheBestRolloutsOfThePreviousUpdate) {
