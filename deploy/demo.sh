@@ -96,6 +96,7 @@ tail -n +1 -F "$LOGS/exo_learner.log" 2>/dev/null \
   > >(grep --line-buffered "event=update " | sed -u 's/.* event=update /  learner: /') &
 FOLLOW_PID=$!
 start=$(date +%s)
+shown=0
 while true; do
   if ! kill -0 "$LEARNER_PID" 2>/dev/null; then
     echo "demo: exo_learner exited; last log lines:"; tail -5 "$LOGS/exo_learner.log"; finish; exit 1
@@ -104,6 +105,11 @@ while true; do
     echo "demo: a real-time service died:"; tail -5 "$OUT/launch.log"; finish; exit 1
   fi
   n=$(wc -l < "$PROGRESS" 2>/dev/null || echo 0)
+  if ((n > shown)); then
+    shown=$n
+    el=$(( $(date +%s) - start ))
+    echo "demo: progress $n/$UPDATES updates, elapsed ${el} s, remaining ~$(( el * (UPDATES - n) / n + BASE + 5 )) s"
+  fi
   ((n >= UPDATES)) && break
   if (( $(date +%s) - start > 60 + 30 * UPDATES )); then
     echo "demo: only $n of $UPDATES updates after $(( $(date +%s) - start )) s; stopping"; finish; summarise; exit 1
