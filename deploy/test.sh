@@ -36,9 +36,9 @@ cleanup_shm
 
 if [[ "${EXO_SKIP_SANITIZE:-0}" != "1" ]]; then
   echo "== sanitizer build (ASan + UBSan), unit tests"
-  # -O1, as the sanitizers' documentation recommends: it also compiles the Eigen-heavy sources
-  # faster than -O2, and this stage is a second full compile inside CI's time.
-  configure "$ROOT/build-sanitize" -O1 -DEXO_SANITIZE=ON -DEXO_BUILD_BENCH=OFF
+  # -O2 as the main build: at -O1 GCC 12 warns (-Werror) on the allocation counters' operator
+  # delete replacements (mismatched-new-delete in tests/unit/sim/alloc_test.cpp), tried once.
+  configure "$ROOT/build-sanitize" -O2 -DEXO_SANITIZE=ON -DEXO_BUILD_BENCH=OFF
   # Only what the unit tests need (the services and the process tests are not run here).
   cmake --build "$ROOT/build-sanitize" -j "$JOBS" --target exo_unit_tests
   # new_delete_type_mismatch=0: Fast DDS 2.9 itself (RTPSReader's destructor, not our code)
