@@ -34,9 +34,8 @@ SearchState PibbUpdater::update(const SearchState& current, const Batch& batch,
   }
   const double s2 = current.distribution.sigma * current.distribution.sigma;
   const Eigen::MatrixXd old_cov = s2 * current.adaptation.C;
-  Eigen::MatrixXd cov =
+  const Eigen::MatrixXd cov =
       (1.0 - params_.pibb_learning_rate) * old_cov + params_.pibb_learning_rate * weighted;
-  cov = 0.5 * (cov + cov.transpose());
 
   // The eigenvalue floor (against premature collapse, as dmpbbo) acts on the covariance
   // expressed in the initial distribution's per-parameter scale, not on the raw covariance: the
@@ -48,10 +47,11 @@ SearchState PibbUpdater::update(const SearchState& current, const Batch& batch,
   // on an isotropic start it is the raw floor as before.
   const Eigen::VectorXd& d = current.adaptation.scale;
   const Eigen::VectorXd d_inv = d.cwiseInverse();
-  Eigen::MatrixXd corr = d_inv.asDiagonal() * cov * d_inv.asDiagonal();
-  corr = 0.5 * (corr + corr.transpose());
+  // D^-1 cov D^-1 with D = diag(scale), symmetrised against rounding.
+  Eigen::MatrixXd scaled = d_inv.asDiagonal() * cov * d_inv.asDiagonal();
+  scaled = 0.5 * (scaled + scaled.transpose());
 
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(corr);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled);
   SearchState next = current;
   next.distribution.mean += step.delta;
   next.adaptation.updates += 1;
