@@ -11,6 +11,9 @@ endif()
 
 option(EXO_WERROR "Treat warnings in the project's own code as errors (on in CI)" OFF)
 option(EXO_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# ThreadSanitizer: scripts/tsan.sh builds the unit tests of the cross-thread parts with it.
+# Not together with EXO_SANITIZE (ASan and TSan cannot share a process).
+option(EXO_TSAN "Build everything with ThreadSanitizer" OFF)
 option(EXO_BUILD_TESTS "Build the tests" ON)
 option(EXO_BUILD_BENCH "Build the benchmarks" ON)
 # Areas (folders of common/, tests/unit/ and tests/bench/<area>.cmake) to leave out of this
@@ -25,6 +28,14 @@ if(EXO_SANITIZE)
     add_compile_options(-Wno-maybe-uninitialized)
   endif()
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(EXO_TSAN)
+  if(EXO_SANITIZE)
+    message(FATAL_ERROR "EXO_TSAN and EXO_SANITIZE exclude each other: use two build trees")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 find_package(fastcdr REQUIRED)

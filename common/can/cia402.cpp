@@ -72,10 +72,10 @@ std::uint16_t Cia402Master::step(std::uint16_t sw) noexcept {
   std::uint16_t cw = kCwDisableVoltage;
   switch (state_) {
     case Cia402State::kFault:
-      // Fault reset acts on the rising edge of bit 7: alternate so that the edge repeats until
-      // the drive leaves fault.
+      // Fault reset acts on the rising edge of bit 7: alternate what the drive receives
+      // (on_sent) so that the edge repeats until the drive leaves fault.
       if (reset_requested_)
-        cw = (last_cw_ & kCwFaultReset) != 0 ? kCwDisableVoltage : kCwFaultReset;
+        cw = (sent_cw_ & kCwFaultReset) != 0 ? kCwDisableVoltage : kCwFaultReset;
       last_cw_ = cw;
       return cw;
     case Cia402State::kFaultReactionActive:

@@ -88,11 +88,18 @@ class Cia402Master {
   Cia402State state() const noexcept { return state_; }
   /// Controlword returned by the last step().
   std::uint16_t last_controlword() const noexcept { return last_cw_; }
+  /// The controlword of the last step() went out on the bus. The fault-reset edge alternates
+  /// on what the drive received, not on every step(): a controlword RPDO sent every Nth SYNC
+  /// (the default map: every 8th) sampled an alternation of period 2 always in the same phase,
+  /// and the drive never saw the edge in half of the runs (found in session 7: a drive fault
+  /// stayed a fault after the operator's reset). Real-time safe.
+  void on_sent() noexcept { sent_cw_ = last_cw_; }
 
  private:
   Cia402Goal goal_ = Cia402Goal::kOperationEnabled;
   Cia402State state_ = Cia402State::kUnknown;
   std::uint16_t last_cw_ = kCwDisableVoltage;
+  std::uint16_t sent_cw_ = kCwDisableVoltage;  // the last one the drive received
   bool reset_requested_ = false;
 };
 

@@ -590,10 +590,16 @@ Result<CanFrame, CanErrc> VirtualBus::receive(std::chrono::nanoseconds timeout) 
       if (p.ready_ns <= now) {
         CanFrame f = p.frame;
         // Monotonic event time to the CLOCK_REALTIME stamp SocketCAN would give. The offset is
-        // only updated when the clocks really moved apart (NTP step or slew beyond 1 us), so
-        // the nanoseconds between the two clock reads do not reorder equal or close stamps.
-        const std::int64_t offset = clock_ns(CLOCK_REALTIME) - mono_ns();
-        if (offset - realtime_offset_ns_ > 1000 || realtime_offset_ns_ - offset > 1000) {
+        // read between two monotonic reads and only taken when that bracket is tight (a
+        // preemption between the reads made it wrong by microseconds: stamps 3 us out of
+        // order, VirtualBus.JitterNeverReordersFrames failed 5 of 30 runs), and only when the
+        // clocks really moved apart (an NTP step or slew beyond 20 us).
+        const std::int64_t before = mono_ns();
+        const std::int64_t real = clock_ns(CLOCK_REALTIME);
+        const std::int64_t after = mono_ns();
+        const std::int64_t offset = real - before / 2 - after / 2;
+        if (after - before < 2000 &&
+            (offset - realtime_offset_ns_ > 20'000 || realtime_offset_ns_ - offset > 20'000)) {
           realtime_offset_ns_ = offset;
         }
         f.timestamp_ns = p.ready_ns + realtime_offset_ns_;

@@ -11,6 +11,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
+#include <mutex>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -105,6 +108,38 @@ void wait_for_network(const DdsConfig& config) {
   spdlog::info("event=network_ready participant={} {}", config.participant_name, state.detail);
 }
 
+// Participant ids are chosen here, not by Fast DDS, for every participant of the process:
+// the lowest id not taken in this process and, for a shared-memory participant, whose
+// shared-memory ports (metatraffic and user unicast, 7400 + 250 d + 10/11 + 2 id) have no files
+// in /dev/shm. Fast DDS 2.9 takes the lowest id of the process and, when that port was left by
+// a killed process, cleans the zombie port up while the live participants still hold its
+// segment: they write into a removed segment and a restarted service is never heard
+// (eProsima/Fast-DDS#4728, #5053; measured in session 7: a restarted exo_trajectory or
+// exo_learner got nothing, in and out). A fresh port avoids the dead one altogether. Two
+// processes starting at once may pick the same id; the second then finds the port busy and
+// Fast DDS moves it to the next one, as before. Set-up only (a mutex, file lookups).
+std::int32_t choose_participant_id(int domain_id, bool shared_memory) {
+  static std::mutex mutex;
+  static std::set<std::int32_t> taken;  // by this process's participants, alive or not
+  const std::lock_guard<std::mutex> lock(mutex);
+  std::error_code ec;
+  const bool look = shared_memory && std::filesystem::is_directory("/dev/shm", ec);
+  for (std::int32_t id = 0; id < 120; ++id) {
+    if (taken.count(id) != 0) continue;
+    bool used = false;
+    const int meta = 7400 + 250 * domain_id + 10 + 2 * id;
+    for (int port : {meta, meta + 1}) {
+      const std::string base = "/dev/shm/fastrtps_port" + std::to_string(port);
+      used = used || (look && (std::filesystem::exists(base, ec) ||
+                               std::filesystem::exists(base + "_el", ec)));
+    }
+    if (used) continue;
+    taken.insert(id);
+    return id;
+  }
+  return -1;  // every id taken: Fast DDS chooses
+}
+
 }  // namespace
 
 Participant::Participant(const DdsConfig& config) : config_(config) {
@@ -135,6 +170,11 @@ Participant::Participant(const DdsConfig& config) : config_(config) {
   qos.wire_protocol().builtin.typelookup_config.use_server = true;
   apply_transports(config, qos);
   apply_discovery(config, qos);
+  if (qos.wire_protocol().participant_id < 0) {
+    qos.wire_protocol().participant_id =
+        choose_participant_id(config.domain_id, config.transport == Transport::kSharedMemory ||
+                                                    config.transport == Transport::kBoth);
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), qos);
   if (participant_ == nullptr) throw std::runtime_error("cannot create the DDS participant");
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);

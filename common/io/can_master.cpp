@@ -105,7 +105,13 @@ std::uint64_t CanMaster::send_commands_and_sync(const JointVector& torque_nm,
     if (st == can::EncodeStatus::kSaturated || st == can::EncodeStatus::kNonFinite) {
       ++counters_.saturated;
     }
-    if (st != can::EncodeStatus::kUnknownPdo) send(pdo.bus, frame);
+    if (st == can::EncodeStatus::kUnknownPdo) continue;
+    send(pdo.bus, frame);
+    // The drives whose controlword went out with it (the fault-reset edge alternates on that).
+    for (const can::SignalSpec& sig : map_.signals_of(pdo)) {
+      if (sig.target == can::SignalTarget::kControlword && sig.index < kJoints)
+        cia402_[sig.index].on_sent();
+    }
   }
   can::SyncMessage sync;
   if (config_.sync_counter) sync.counter = static_cast<std::uint8_t>(1 + (seq_ - 1) % 240);

@@ -63,8 +63,12 @@ void DeviceEmulator::boot(std::int64_t now_ns) noexcept {
     n.nmt = can::NmtState::kPreOperational;
     n.next_heartbeat_ns = now_ns;
     n.sync_count = 0;
+    n.error_code = 0;
   }
   for (auto& d : drives_) d = can::Cia402Device{};
+  torque_at_drives_.setZero();
+  last_rpdo_ns_.fill(0);
+  rpdo_timed_out_.fill(false);
 }
 
 void DeviceEmulator::inject_heartbeat_stop(std::uint8_t node) noexcept {
@@ -73,15 +77,20 @@ void DeviceEmulator::inject_heartbeat_stop(std::uint8_t node) noexcept {
   }
 }
 
+void DeviceEmulator::send_emcy(const Node& n, std::uint16_t code) noexcept {
+  if (n.silent) return;
+  can::EmcyMessage e;
+  e.node = n.id;
+  e.error_code = code;
+  e.error_register = code != 0 ? 0x01 : 0x00;  // generic error bit
+  send(n.bus, can::encode_emcy(e));
+}
+
 void DeviceEmulator::inject_emcy(std::uint8_t node, std::uint16_t code) noexcept {
   for (Node& n : nodes_) {
-    if (n.id == node && !n.silent) {
-      can::EmcyMessage e;
-      e.node = node;
-      e.error_code = code;
-      e.error_register = code != 0 ? 0x01 : 0x00;  // generic error bit
-      send(n.bus, can::encode_emcy(e));
-    }
+    if (n.id != node) continue;
+    n.error_code = code;
+    send_emcy(n, code);
   }
 }
 
@@ -91,7 +100,34 @@ void DeviceEmulator::inject_drive_fault(std::size_t joint, std::uint16_t emcy_co
   inject_emcy(nodes_[static_cast<std::size_t>(drive_node_[joint])].id, emcy_code);
 }
 
+void DeviceEmulator::check_rpdo_deadlines(std::int64_t now_ns) noexcept {
+  if (rpdo_timeout_ns_ <= 0) return;
+  bool dropped = false;
+  for (std::size_t j = 0; j < kJoints; ++j) {
+    if (!has_drive_[j]) continue;
+    if (!drives_[j].torque_enabled()) {
+      last_rpdo_ns_[j] = 0;  // monitoring starts with the first RPDO once enabled
+      continue;
+    }
+    if (last_rpdo_ns_[j] == 0 || now_ns - last_rpdo_ns_[j] <= rpdo_timeout_ns_) continue;
+    drives_[j].on_controlword(0x0000);  // disable voltage: switch-on disabled, no torque
+    received_.target_torque_nm[j] = 0.0;
+    rpdo_timed_out_[j] = true;
+    last_rpdo_ns_[j] = 0;
+    ++counters_.rpdo_timeouts;
+    dropped = true;
+    send_emcy(nodes_[static_cast<std::size_t>(drive_node_[j])], kEmcyRpdoTimeout);
+  }
+  if (!dropped) return;
+  // The torque of the disabled drives goes to zero now, not at a SYNC that may never come.
+  for (std::size_t j = 0; j < kJoints; ++j) {
+    if (has_drive_[j] && !drives_[j].torque_enabled()) torque_at_drives_[static_cast<int>(j)] = 0.0;
+  }
+  sim_.set_torque_command(torque_at_drives_);
+}
+
 void DeviceEmulator::tick(std::int64_t now_ns) noexcept {
+  check_rpdo_deadlines(now_ns);
   for (auto& d : drives_) d.step();
   for (std::size_t j = 0; j < kJoints; ++j) {
     if (has_drive_[j]) sim_.set_drive_enabled(j, drives_[j].torque_enabled());
@@ -162,7 +198,11 @@ void DeviceEmulator::on_sync(std::size_t bus, std::uint8_t counter) noexcept {
     const Node& n = nodes_[static_cast<std::size_t>(drive_node_[j])];
     if (n.nmt != can::NmtState::kOperational || n.silent) continue;
     if ((received_.command_mask & can::mask_bit(can::SignalTarget::kControlword, j)) != 0) {
+      const bool was_fault = drives_[j].state() == can::Cia402State::kFault;
       drives_[j].on_controlword(received_.controlword[j]);
+      // Reset out of fault: the drive's error is acknowledged and gone.
+      if (was_fault && drives_[j].state() != can::Cia402State::kFault)
+        nodes_[static_cast<std::size_t>(drive_node_[j])].error_code = 0;
     }
     torque[static_cast<int>(j)] = drives_[j].torque_enabled() ? received_.target_torque_nm[j] : 0.0;
   }
@@ -174,7 +214,12 @@ void DeviceEmulator::on_sync(std::size_t bus, std::uint8_t counter) noexcept {
   if (bus_has_drives) {
     ++counters_.actuator_syncs;
     counters_.last_actuator_sync_counter = counter;
-    sim_.set_torque_command(torque);
+    // Only the drives on this bus take the new command.
+    for (std::size_t j = 0; j < kJoints; ++j) {
+      if (has_drive_[j] && nodes_[static_cast<std::size_t>(drive_node_[j])].bus == bus)
+        torque_at_drives_[static_cast<int>(j)] = torque[static_cast<int>(j)];
+    }
+    sim_.set_torque_command(torque_at_drives_);
     received_.command_mask = 0;
   }
   fill_feedback();
@@ -199,7 +244,6 @@ void DeviceEmulator::on_sync(std::size_t bus, std::uint8_t counter) noexcept {
 void DeviceEmulator::on_frame(std::size_t bus, const can::CanFrame& frame,
                               std::int64_t now_ns) noexcept {
   ++counters_.frames_in;
-  (void)now_ns;
   if (frame.is_error() || frame.is_remote()) return;
   if (!frame.is_extended()) {
     const can::CobClass cls = can::classify(frame);
@@ -241,6 +285,19 @@ void DeviceEmulator::on_frame(std::size_t bus, const can::CanFrame& frame,
   const can::DecodeStatus st = map_.decode(bus, frame, received_);
   if (st == can::DecodeStatus::kOk) {
     ++counters_.rpdos;
+    for (std::size_t j = 0; j < kJoints; ++j) {
+      if (!has_drive_[j] ||
+          (received_.command_mask & can::mask_bit(can::SignalTarget::kTargetTorque, j)) == 0)
+        continue;
+      last_rpdo_ns_[j] = now_ns;
+      if (rpdo_timed_out_[j]) {
+        rpdo_timed_out_[j] = false;
+        // The communication error is gone; an error the node still has is said again
+        // instead of 0000h, which would tell the master that every error is gone.
+        const Node& n = nodes_[static_cast<std::size_t>(drive_node_[j])];
+        send_emcy(n, n.error_code != 0 ? n.error_code : kEmcyErrorReset);
+      }
+    }
   } else {
     ++counters_.decode_errors;
   }

@@ -13,6 +13,12 @@
 ///  - Heartbeats at each node's configured period, with its NMT state.
 /// Faults (inject_*): a node stops its heartbeat (and goes silent), a drive faults (EMCY +
 /// CiA 402 fault), an EMCY without a fault, a sensor drops out (its TPDOs stop).
+///  - RPDO deadline monitoring (CiA 301 RPDO event timer, 1400h sub 5), the drive's own last
+///    line of defence when the master dies: a drive with torque enabled that receives no
+///    target-torque RPDO for `rpdo_timeout` drops its torque to zero and disables (the abort
+///    connection option "disable voltage", 6007h = 2: state switch-on disabled), and sends EMCY
+///    8250h (RPDO timeout). The next RPDO that reaches it sends EMCY 0000h (error reset); the
+///    master then walks it to operation enabled again as at start-up.
 /// Real-time safe after construction.
 
 #include <array>
@@ -40,7 +46,12 @@ struct EmulatorCounters {
   std::uint64_t rpdos = 0;
   std::uint64_t decode_errors = 0;
   std::uint64_t nmt = 0;
+  std::uint64_t rpdo_timeouts = 0;  ///< drives that dropped their torque for a missing RPDO
 };
+
+/// EMCY error codes the emulated drives send (CiA 301 table 21).
+inline constexpr std::uint16_t kEmcyRpdoTimeout = 0x8250;
+inline constexpr std::uint16_t kEmcyErrorReset = 0x0000;
 
 class DeviceEmulator {
  public:
@@ -58,6 +69,8 @@ class DeviceEmulator {
   void inject_heartbeat_stop(std::uint8_t node) noexcept;
   void inject_drive_fault(std::size_t joint, std::uint16_t emcy_code) noexcept;
   void inject_emcy(std::uint8_t node, std::uint16_t code) noexcept;
+  /// RPDO deadline of every drive (0: not monitored, the default). Not real-time safe.
+  void set_rpdo_timeout(std::int64_t timeout_ns) noexcept { rpdo_timeout_ns_ = timeout_ns; }
 
   /// CiA 402 state of a drive, NMT state of a node.
   can::Cia402State drive_state(std::size_t joint) const noexcept { return drives_[joint].state(); }
@@ -76,12 +89,17 @@ class DeviceEmulator {
     bool silent = false;  // heartbeat stopped: the node is gone
     std::int64_t next_heartbeat_ns = 0;
     std::uint64_t sync_count = 0;  // SYNCs since operational
+    // The error it reported by EMCY and still has (0: none): cleared at boot and when its
+    // drive is reset out of fault. Its RPDO-deadline recovery says 0000h only without one.
+    std::uint16_t error_code = 0;
   };
+  void send_emcy(const Node& n, std::uint16_t code) noexcept;
   Node* find(std::uint8_t id, std::size_t bus) noexcept;
   void send(std::size_t bus, const can::CanFrame& frame) noexcept;
   void on_sync(std::size_t bus, std::uint8_t counter) noexcept;
   void fill_feedback() noexcept;
   bool pdo_sender_active(std::size_t pdo) const noexcept;
+  void check_rpdo_deadlines(std::int64_t now_ns) noexcept;
 
   can::FrameMap map_;
   std::vector<can::CanBus*> buses_;
@@ -94,6 +112,10 @@ class DeviceEmulator {
   can::ProcessImage image_;     // feedback we send
   can::ProcessImage received_;  // commands received, applied at the next SYNC
   EmulatorCounters counters_;
+  std::int64_t rpdo_timeout_ns_ = 0;
+  std::array<std::int64_t, kJoints> last_rpdo_ns_{};    // 0: none since the drive was enabled
+  std::array<bool, kJoints> rpdo_timed_out_{};          // waiting for an RPDO to send 0000h
+  JointVector torque_at_drives_ = JointVector::Zero();  // what each drive applies now
 };
 
 }  // namespace exo::io

@@ -76,10 +76,16 @@ struct DesiredSample {
   UpdateStatus status = UpdateStatus::kOk;
 };
 
+/// A GaitPhase seq this far or farther behind the last one is a restart of the count (a
+/// restarted exo_can_io numbers its cycles from 0 again), not a stale sample: it is taken as a
+/// fresh start. The same bound as exo_gait_phase's and exo_impedance's.
+inline constexpr std::uint64_t kSeqRestartGap = 16;
+
 /// Event counters for ServiceStatus; they only increase.
 struct GeneratorCounters {
   std::uint64_t samples = 0;            ///< updates that produced a new output
-  std::uint64_t stale_samples = 0;      ///< seq not increasing
+  std::uint64_t stale_samples = 0;      ///< seq repeated or back by at most kSeqRestartGap
+  std::uint64_t seq_restarts = 0;       ///< seq back by more: the count restarted, taken
   std::uint64_t invalid_inputs = 0;     ///< non-finite phase, omega or amplitude
   std::uint64_t dt_nonpositive = 0;     ///< stamp not advancing (after the first sample)
   std::uint64_t dt_clamped = 0;         ///< gap above max_dt_s

@@ -15,6 +15,7 @@
 #include "rt/clock.hpp"
 #include "rt/loop_stats.hpp"
 #include "rt/periodic_loop.hpp"
+#include "rt/rt_audit.hpp"
 #include "service/status_publisher.hpp"
 
 #ifndef EXO_VERSION
@@ -365,6 +366,9 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
     }
   };
 
+  // From here to the end of the loop nothing may allocate or lock (checked by the audit tool,
+  // tests/tools/rt_audit_preload.cpp, when it is preloaded).
+  rt::audit_thread_begin(info.name.c_str());
   if (spec.kind == LoopSpec::Kind::kPeriodic) {
     rt::PeriodicLoop loop(spec.period_ns);
     loop.run(stop, [&](std::int64_t start) noexcept {
@@ -384,6 +388,7 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
     }
   }
 
+  rt::audit_thread_end();
   board.set_state(State::kStopping);
   const int sig = signals.signal_received();
   logger->info("event=stopping signal={} exit_code={} cycles={}",

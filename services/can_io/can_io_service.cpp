@@ -19,6 +19,7 @@ enum Event : std::uint16_t {
   kEvNodeMissing,
   kEvEmcy,
   kEvOperatorRequest,
+  kEvCommandRefused,
 };
 }  // namespace
 
@@ -135,6 +136,8 @@ void CanIoService::configure(service::Context& ctx) {
   // The frame seq of the newest JointCommand received: after the controller dies, the SYNC
   // its watchdog is counted from.
   counters_.newest_command_seq = &status_->counter("newest_command_seq");
+  counters_.old_commands = &status_->counter("old_commands");
+  counters_.future_commands = &status_->counter("future_commands");
 
   rt_log_->define(kEvState, spdlog::level::info, "event=state state={i0} seq={i1}");
   rt_log_->define(kEvSafe, spdlog::level::warn, "event=safe_state reason={i0} seq={i1}");
@@ -145,6 +148,9 @@ void CanIoService::configure(service::Context& ctx) {
   rt_log_->define(kEvEmcy, spdlog::level::err, "event=emcy node={i0} code={i1}");
   rt_log_->define(kEvOperatorRequest, spdlog::level::warn,
                   "event=operator_request action=fault_reset_and_rearm seq={i1}");
+  rt_log_->define(kEvCommandRefused, spdlog::level::warn,
+                  "event=command_refused reason=\"seq repeated, going back or ahead of the "
+                  "frames sent\" seq={i0} newest_seq={i1}");
   status_->set_message("pre-operational: starting nodes");
 }
 
@@ -198,13 +204,30 @@ std::int64_t CanIoService::update(std::int64_t now_ns) noexcept {
       rt_log_->record(kEvOperatorRequest, now_ns, 0, static_cast<std::int64_t>(master_->seq()));
     }
   }
-  // The newest JointCommand; older ones queued behind it are superseded.
+  // The newest JointCommand; older ones queued behind it are superseded. A command must name
+  // a frame already sent and newer than that of the command in hand: a repeated or older seq
+  // would replace a good command by a stale one (and a far older one trip the watchdog), a seq
+  // ahead of the frames sent cannot come from a controller and would lock out the good ones.
   while (command_reader_->take(command_)) {
+    const std::uint64_t seq = command_.seq();
+    const bool old = have_command_ && seq <= newest_.seq;
+    if (old || seq > master_->seq()) {
+      if (old) {
+        ++old_commands_;
+      } else {
+        ++future_commands_;
+      }
+      command_reader_->note_invalid();
+      rt_log_->record(kEvCommandRefused, now_ns, static_cast<std::int64_t>(seq),
+                      have_command_ ? static_cast<std::int64_t>(newest_.seq) : -1);
+      continue;
+    }
     command_latency_->record(command_reader_->last_info().received_ns - command_.source_stamp_ns());
-    newest_.seq = command_.seq();
+    newest_.seq = seq;
     for (std::size_t j = 0; j < kJoints; ++j) {
       newest_.torque_nm[static_cast<int>(j)] = command_.torque_nm()[j];
     }
+    if (!newest_.torque_nm.allFinite()) command_reader_->note_invalid();  // the gate goes safe
     have_command_ = true;
   }
 
@@ -279,6 +302,8 @@ void CanIoService::publish_counters() noexcept {
   counters_.send_failures->store(m.send_failures, std::memory_order_relaxed);
   counters_.emcy->store(m.emcy, std::memory_order_relaxed);
   if (have_command_) counters_.newest_command_seq->store(newest_.seq, std::memory_order_relaxed);
+  counters_.old_commands->store(old_commands_, std::memory_order_relaxed);
+  counters_.future_commands->store(future_commands_, std::memory_order_relaxed);
   std::uint64_t bus_errors = 0;
   for (const auto& b : buses_) {
     const can::BusCounters c = b->counters();

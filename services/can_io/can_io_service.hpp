@@ -3,6 +3,12 @@
 /// A thin adapter: io::CanMaster (SYNC, PDOs, NMT, heartbeats, CiA 402) and io::SafetyGate
 /// (clamp, soft limits, watchdog, safe state) do the work; this class wires them to DDS:
 /// SensorFrame out every SYNC, JointCommand in.
+///
+/// Bad JointCommands: one whose seq repeats or goes back (`old_commands`) or names a frame not
+/// yet sent (`future_commands`) is refused and the newest good command stays; refused ones are
+/// counted in the reader's rejected samples too, and logged rate-limited. A non-finite torque
+/// is taken and puts the gate into its safe state (`invalid_commands`), a torque above the
+/// limit is clamped (`torque_clamped`).
 
 #include <memory>
 #include <string>
@@ -77,6 +83,8 @@ class CanIoService final : public service::Service {
   std::unique_ptr<rt::LatencyHistogram> command_latency_;
   io::GateCommand newest_;
   bool have_command_ = false;
+  std::uint64_t old_commands_ = 0;
+  std::uint64_t future_commands_ = 0;
   bool started_ = false;
   IoState state_ = IoState::kInit;
   JointVector last_torque_ = JointVector::Zero();
@@ -98,6 +106,8 @@ class CanIoService final : public service::Service {
     std::atomic<std::uint64_t>* nodes_missing = nullptr;
     std::atomic<std::uint64_t>* send_failures = nullptr;
     std::atomic<std::uint64_t>* newest_command_seq = nullptr;
+    std::atomic<std::uint64_t>* old_commands = nullptr;     ///< seq repeated or going back
+    std::atomic<std::uint64_t>* future_commands = nullptr;  ///< seq of a frame not yet sent
   } counters_;
 };
 

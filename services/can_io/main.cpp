@@ -30,7 +30,13 @@ int main(int argc, char** argv) {
       "      command_timeout_cycles: 2  a JointCommand older than this -> safe state\n"
       "      rearm: after_good_commands | explicit (SIGUSR2), rearm_good_commands: 20\n"
       "  ServiceStatus state: init, configured (= pre-operational: drives being enabled),\n"
-      "  active (= operational), safe, fault.\n";
+      "  active (= operational), safe, fault. A JointCommand whose seq is not newer than the one\n"
+      "  in hand (old_commands) or names a frame not sent yet (future_commands) is refused, the\n"
+      "  good one stays; a non-finite torque is the safe state (invalid_commands). A drive's\n"
+      "  EMCY is a fault until its error-reset EMCY (0000h) or the operator's reset (SIGUSR2).\n"
+      "  Counters also: frames_in/out, decode_errors, incomplete_cycles, stale_commands,\n"
+      "  late_commands, torque_clamped, soft_limit_blocked, safe_entries, rearms, emcy,\n"
+      "  nodes_missing, bus_errors, send_failures.\n";
   exo::can_io::CanIoService service;
   return exo::service::run_service(argc, argv, info, service);
 }

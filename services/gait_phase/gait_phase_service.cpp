@@ -13,6 +13,9 @@ namespace {
 enum Event : std::uint16_t {
   kEvModelSwitch = 1,
   kEvGaitState,
+  kEvFrameRejected,
+  kEvFrameStale,
+  kEvSeqRestart,
 };
 
 const char* gait_state_name(gait::GaitState s) {
@@ -126,10 +129,20 @@ void GaitPhaseService::configure(service::Context& ctx) {
   counters_.bad_stamps = &status_->counter("bad_stamps");
   counters_.models_accepted = &status_->counter("models_accepted");
   counters_.models_rejected = &status_->counter("models_rejected");
+  counters_.rejected_frames = &status_->counter("rejected_frames");
+  counters_.stale_frames = &status_->counter("stale_frames");
+  counters_.seq_restarts = &status_->counter("seq_restarts");
 
   rt_log_->define(kEvModelSwitch, spdlog::level::info,
                   "event=model_in_use model_id={i0} bank={i1}");
   rt_log_->define(kEvGaitState, spdlog::level::info, "event=gait_state state={i0} seq={i1}");
+  rt_log_->define(kEvFrameRejected, spdlog::level::warn,
+                  "event=frame_rejected reason=\"non-finite q, qd or cuff force, or bad stamp\" "
+                  "seq={i0} kept_seq={i1}");
+  rt_log_->define(kEvFrameStale, spdlog::level::warn,
+                  "event=frame_rejected reason=\"seq repeated or going back\" seq={i0} "
+                  "last_seq={i1}");
+  rt_log_->define(kEvSeqRestart, spdlog::level::warn, "event=seq_restart seq={i0} last_seq={i1}");
 
   std::string names;
   for (std::size_t i = 0; i < config_.features.size; ++i) {
@@ -163,10 +176,43 @@ std::int64_t GaitPhaseService::update(std::int64_t now_ns) noexcept {
   }
   std::int64_t stamp = -1;
   while (frame_reader_->take(frame_)) {
+    if (!accept(frame_)) continue;
     process(frame_);
     stamp = frame_.source_stamp_ns();
   }
   return stamp;
+}
+
+bool GaitPhaseService::accept(const exo::SensorFrame& frame) noexcept {
+  bool finite = frame.source_stamp_ns() > 0;
+  for (std::size_t j = 0; j < kJoints; ++j) {
+    finite = finite && std::isfinite(frame.q_rad()[j]) && std::isfinite(frame.qd_rad_s()[j]) &&
+             std::isfinite(frame.cuff_force_n()[j]);
+  }
+  const auto seq = static_cast<std::int64_t>(frame.seq());
+  const auto last = static_cast<std::int64_t>(last_seq_);
+  if (!finite) {
+    // Nothing of it is used (the features and the fallback keep the last good frame): a frame
+    // with a broken reading has no GaitPhase and no IntentEstimate, downstream bridges the gap.
+    counters_.rejected_frames->store(++rejected_frames_, std::memory_order_relaxed);
+    frame_reader_->note_invalid();
+    rt_log_->record(kEvFrameRejected, frame.source_stamp_ns(), seq, last);
+    return false;
+  }
+  if (have_seq_ && frame.seq() <= last_seq_) {
+    if (frame.seq() + kSeqRestartCycles >= last_seq_) {
+      // A repeated or late frame: its seq was answered (or passed) already.
+      counters_.stale_frames->store(++stale_frames_, std::memory_order_relaxed);
+      frame_reader_->note_invalid();
+      rt_log_->record(kEvFrameStale, frame.source_stamp_ns(), seq, last);
+      return false;
+    }
+    counters_.seq_restarts->store(++seq_restarts_, std::memory_order_relaxed);
+    rt_log_->record(kEvSeqRestart, frame.source_stamp_ns(), seq, last);
+  }
+  have_seq_ = true;
+  last_seq_ = frame.seq();
+  return true;
 }
 
 void GaitPhaseService::process(const exo::SensorFrame& frame) noexcept {

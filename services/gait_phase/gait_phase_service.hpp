@@ -3,6 +3,11 @@
 /// gait::PhaseEstimator, Eq. 12-15, 19) and the pilot's intended joint angles (IntentEstimate,
 /// SPGP Eq. 10-11), both stamped with the frame's `seq` and `source_stamp_ns`.
 ///
+/// Bad input: a SensorFrame with a non-finite q, qd or cuff force, or whose seq repeats or goes
+/// back, is rejected (counted in `rejected_frames` / `stale_frames` and in the reader's
+/// rejected samples, logged rate-limited) and gives no output: the last good frame stays the
+/// one the features and the fallback use.
+///
 /// Intent fallback: until a valid IntentModel has been accepted, IntentEstimate carries the
 /// measured joint angle q of the frame as the intended angle, with the configured
 /// `fallback_variance_rad2` for every joint and model_id 0.
@@ -76,7 +81,13 @@ class GaitPhaseService final : public service::Service {
  private:
   using Bank = std::array<spgp::Predictor, kJoints>;
   static constexpr int kNoBank = -1;
+  /// A seq this far below the newest one means exo_can_io restarted its count.
+  static constexpr std::uint64_t kSeqRestartCycles = 16;
 
+  /// Real-time: false (counted, logged through the ring) for a frame that must not be used: a
+  /// non-finite q, qd or cuff force, a non-positive stamp, or a seq that repeats or goes back by
+  /// at most kSeqRestartCycles (more is a restart of exo_can_io's count, taken).
+  bool accept(const exo::SensorFrame& frame) noexcept;
   void process(const exo::SensorFrame& frame) noexcept;
   void take_models();
 
@@ -113,6 +124,11 @@ class GaitPhaseService final : public service::Service {
   spgp::FeatureFrame features_prev_;
   bool have_prev_ = false;
   std::uint64_t heel_strikes_ = 0;
+  bool have_seq_ = false;
+  std::uint64_t last_seq_ = 0;  // of the last frame processed
+  std::uint64_t rejected_frames_ = 0;
+  std::uint64_t stale_frames_ = 0;
+  std::uint64_t seq_restarts_ = 0;
   std::atomic<std::uint8_t> gait_state_{0};  // gait::GaitState, read by report()
 
   struct Counters {
@@ -123,6 +139,9 @@ class GaitPhaseService final : public service::Service {
     std::atomic<std::uint64_t>* bad_stamps = nullptr;
     std::atomic<std::uint64_t>* models_accepted = nullptr;
     std::atomic<std::uint64_t>* models_rejected = nullptr;
+    std::atomic<std::uint64_t>* rejected_frames = nullptr;  ///< non-finite values: not used
+    std::atomic<std::uint64_t>* stale_frames = nullptr;     ///< seq repeated or going back
+    std::atomic<std::uint64_t>* seq_restarts = nullptr;     ///< seq started again lower
   } counters_;
 };
 

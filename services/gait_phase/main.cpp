@@ -35,7 +35,10 @@ int main(int argc, char** argv) {
       "  scale or variance is not positive, or a Cholesky factor is not lower triangular with a\n"
       "  positive diagonal. Models are taken once per status period (status.period_s).\n"
       "  ServiceStatus counters: frames, heel_strikes, missed_heel_strikes, rejected_periods,\n"
-      "  bad_stamps, models_accepted, models_rejected; the message names the gait state\n"
+      "  bad_stamps, models_accepted, models_rejected, rejected_frames (a non-finite q, qd or\n"
+      "  cuff force, or a stamp <= 0: no output for it), stale_frames (seq repeated or up to 16\n"
+      "  back: refused), seq_restarts (more than 16 back: exo_can_io restarted, taken); the\n"
+      "  message names the gait state\n"
       "  (standing, walking, lost) and the model in use. State: configured until the first\n"
       "  SensorFrame, then active.\n";
   exo::gait_phase::GaitPhaseService service;

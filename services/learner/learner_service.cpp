@@ -252,6 +252,7 @@ void LearnerService::process(const exo::CycleRecord& sample) {
     case RecordVerdict::kRolloutMismatch:
     case RecordVerdict::kBadCycle:
       note_discard(o.verdict, in);
+      if (o.verdict == RecordVerdict::kBadCycle) record_reader_->note_invalid();
       break;
     default:
       break;

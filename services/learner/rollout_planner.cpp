@@ -36,6 +36,18 @@ std::uint32_t next_id(std::uint32_t& counter) {
   return id;
 }
 
+// A cycle as exo_trajectory's recorder makes it: its resampled number of points, every value
+// finite. Anything else would be costed from garbage (a non-finite q off the via points, a NaN
+// phase, fewer points than the activations assume still give a finite cost).
+bool well_formed(const learning::GaitCycle& cycle, int points) {
+  if (cycle.points.size() != static_cast<std::size_t>(points)) return false;
+  return std::all_of(cycle.points.begin(), cycle.points.end(), [](const learning::GaitPoint& p) {
+    return std::isfinite(p.phase_rad) && p.q_rad.allFinite() && p.q_d_rad.allFinite() &&
+           p.q_intent_rad.allFinite() && p.force_n.allFinite() && p.kp_nm_per_rad.allFinite() &&
+           p.qdd_d_rad_s2.allFinite();
+  });
+}
+
 }  // namespace
 
 const char* verdict_name(RecordVerdict v) {
@@ -354,7 +366,9 @@ UpdateSummary RolloutPlanner::summarise(std::size_t leg) {
 RecordOutcome RolloutPlanner::on_record(const RecordInput& record) {
   RecordOutcome out;
   counters_.records += 1;
-  if (record.leg >= kLegs) {
+  // A malformed record is refused before it is matched: the rollout it names stays out and
+  // its next (good) cycle still counts.
+  if (record.leg >= kLegs || !well_formed(record.cycle, config_.motion.recorder.points)) {
     counters_.bad_cycles += 1;
     out.verdict = RecordVerdict::kBadCycle;
     return out;

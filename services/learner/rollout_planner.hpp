@@ -55,7 +55,8 @@ enum class RecordVerdict {
   kUnknownPolicy,    ///< policy_id is not one this learner sent (or too old): discarded
   kRolloutMismatch,  ///< rollout_id differs from the one sent with policy_id: discarded
   kStale,            ///< the rollout was already costed, withdrawn or its batch is over
-  kBadCycle,         ///< bad leg, empty cycle, non-finite cost or wrong number of points
+  kBadCycle,         ///< bad leg, a non-finite value, not motion.recorder.points points, or
+                     ///< a non-finite cost
 };
 
 const char* verdict_name(RecordVerdict v);

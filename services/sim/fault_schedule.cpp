@@ -23,6 +23,10 @@ const char* to_string(FaultKind k) {
       return "cuffs_attached";
     case FaultKind::kMissedHeelStrike:
       return "missed_heel_strike";
+    case FaultKind::kFrameLoss:
+      return "frame_loss";
+    case FaultKind::kCorruptBurst:
+      return "corrupt_burst";
   }
   return "?";
 }
@@ -37,7 +41,9 @@ const std::initializer_list<config::EnumName<FaultKind>> kKinds = {
     {"sensor_restore", FaultKind::kSensorRestore},
     {"cuffs_detached", FaultKind::kCuffsDetached},
     {"cuffs_attached", FaultKind::kCuffsAttached},
-    {"missed_heel_strike", FaultKind::kMissedHeelStrike}};
+    {"missed_heel_strike", FaultKind::kMissedHeelStrike},
+    {"frame_loss", FaultKind::kFrameLoss},
+    {"corrupt_burst", FaultKind::kCorruptBurst}};
 
 const std::initializer_list<config::EnumName<sim::SensorKind>> kSensors = {
     {"encoder", sim::SensorKind::kEncoder},      {"torque", sim::SensorKind::kTorque},
@@ -50,7 +56,29 @@ const std::initializer_list<config::EnumName<std::size_t>> kJointNamesEnum = {
 const std::initializer_list<config::EnumName<Leg>> kLegNamesEnum = {{"right", Leg::kRight},
                                                                     {"left", Leg::kLeft}};
 
-FaultEvent one(const config::Node& n) {
+const std::initializer_list<config::EnumName<LossDirection>> kDirections = {
+    {"both", LossDirection::kBoth},
+    {"send", LossDirection::kSend},
+    {"receive", LossDirection::kReceive}};
+
+const std::initializer_list<config::EnumName<Corruption>> kCorruptions = {
+    {"dlc", Corruption::kDlc}, {"payload", Corruption::kPayload}};
+
+// `bus`: a bus of the frame map, or `both` (every bus).
+std::uint32_t bus_mask(const config::Node& n, const std::vector<std::string>& bus_names) {
+  const std::string name = n.get<std::string>("bus");
+  const std::uint32_t all =
+      bus_names.size() >= 32 ? UINT32_MAX : (std::uint32_t{1} << bus_names.size()) - 1;
+  if (name == "both") return all;
+  std::string known;
+  for (std::size_t b = 0; b < bus_names.size() && b < 32; ++b) {
+    if (bus_names[b] == name) return std::uint32_t{1} << b;
+    known += bus_names[b] + ", ";
+  }
+  n.fail("bus", "the frame map has no bus '" + name + "' (buses: " + known + "or both)");
+}
+
+FaultEvent one(const config::Node& n, const std::vector<std::string>& bus_names) {
   FaultEvent f;
   f.at_ns = static_cast<std::int64_t>(n.get_in("at_s", 0.0, 1e6) * 1e9);
   f.kind = n.get_enum("kind", kKinds);
@@ -74,6 +102,17 @@ FaultEvent one(const config::Node& n) {
     case FaultKind::kMissedHeelStrike:
       f.leg = n.get_enum("leg", kLegNamesEnum);
       break;
+    case FaultKind::kFrameLoss:
+      f.bus_mask = bus_mask(n, bus_names);
+      f.rate = n.get_in("rate", 0.0, 1.0);
+      f.duration_ns = static_cast<std::int64_t>(n.get_or_in("duration_s", 0.0, 0.0, 1e6) * 1e9);
+      f.direction = n.get_enum_or("direction", LossDirection::kBoth, kDirections);
+      break;
+    case FaultKind::kCorruptBurst:
+      f.bus_mask = bus_mask(n, bus_names);
+      f.count = static_cast<std::uint32_t>(n.get_in<std::int64_t>("count", 1, 1'000'000));
+      f.corruption = n.get_enum_or("mode", Corruption::kDlc, kCorruptions);
+      break;
     case FaultKind::kCuffsDetached:
     case FaultKind::kCuffsAttached:
       break;
@@ -88,15 +127,17 @@ void sort(std::vector<FaultEvent>& v) {
 
 }  // namespace
 
-std::vector<FaultEvent> faults_from_config(const config::Node& parent) {
+std::vector<FaultEvent> faults_from_config(const config::Node& parent,
+                                           const std::vector<std::string>& bus_names) {
   std::vector<FaultEvent> out;
   if (!parent.has("faults")) return out;
-  for (const config::Node& n : parent.children("faults", 0, 256)) out.push_back(one(n));
+  for (const config::Node& n : parent.children("faults", 0, 256)) out.push_back(one(n, bus_names));
   sort(out);
   return out;
 }
 
-std::vector<FaultEvent> faults_from_text(const std::string& text) {
+std::vector<FaultEvent> faults_from_text(const std::string& text,
+                                         const std::vector<std::string>& bus_names) {
   // "kind,key=value,...;kind,..." becomes a YAML list and goes through the same checks.
   std::string yaml = "faults:\n";
   std::stringstream items(text);
@@ -134,7 +175,7 @@ std::vector<FaultEvent> faults_from_text(const std::string& text) {
       throw config::ConfigError("<command line>", "--fault", "cannot parse '" + text + "'");
     }
   }();
-  std::vector<FaultEvent> out = faults_from_config(doc.root());
+  std::vector<FaultEvent> out = faults_from_config(doc.root(), bus_names);
   doc.finish();
   return out;
 }

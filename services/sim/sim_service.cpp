@@ -18,6 +18,8 @@ enum Event : std::uint16_t { kEvFault = 1, kEvBoot };
 // resolution; the physics and the ground-truth rows do not depend on it.
 constexpr std::int64_t kMaxWaitNs = 1'000'000;
 constexpr std::int64_t kMaxRowsCaughtUp = 50;  // ground-truth rows written after a stall
+// Random streams of the bus faults: this + bus index (the simulator uses 0..2).
+constexpr std::uint64_t kBusFaultStream = 100;
 }  // namespace
 
 SimServiceConfig SimServiceConfig::from_config(const config::Node& root,
@@ -64,9 +66,13 @@ SimServiceConfig SimServiceConfig::from_config(const config::Node& root,
   c.ground_truth_csv = n.get_or<std::string>("ground_truth_csv", "");
   if (auto it = options.find("ground-truth"); it != options.end()) c.ground_truth_csv = it->second;
   c.ground_truth_rate_hz = n.get_or_in("ground_truth_rate_hz", c.ground_truth_rate_hz, 1.0, 5000.0);
-  c.faults = faults_from_config(n);
+  c.drive_rpdo_timeout_ms =
+      n.get_or_in("drive_rpdo_timeout_ms", c.drive_rpdo_timeout_ms, 0.0, 1000.0);
+  std::vector<std::string> bus_names;
+  for (const can::BusSpec& b : c.frame_map.buses()) bus_names.push_back(b.name);
+  c.faults = faults_from_config(n, bus_names);
   if (auto it = options.find("fault"); it != options.end()) {
-    std::vector<FaultEvent> more = faults_from_text(it->second);
+    std::vector<FaultEvent> more = faults_from_text(it->second, bus_names);
     c.faults.insert(c.faults.end(), more.begin(), more.end());
     std::stable_sort(c.faults.begin(), c.faults.end(),
                      [](const FaultEvent& a, const FaultEvent& b) { return a.at_ns < b.at_ns; });
@@ -85,7 +91,16 @@ void SimService::configure(service::Context& ctx) {
   rt_log_ = ctx.rt_log;
   sim_ = std::make_unique<sim::Simulator>(config_.physics);
   buses_ = io::open_buses(config_.buses, config_.frame_map);
+  // Every bus behind the decorator of the bus faults (frame_loss, corrupt_burst), each with its
+  // own random stream from the physics seed: the nodes never see the difference.
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    auto faulty = std::make_unique<FaultyBus>(
+        std::move(buses_[b]), sim::Rng::stream(config_.physics.seed, kBusFaultStream + b).next());
+    faulty_.push_back(faulty.get());
+    buses_[b] = std::move(faulty);
+  }
   devices_ = std::make_unique<io::DeviceEmulator>(config_.frame_map, io::raw(buses_), *sim_);
+  devices_->set_rpdo_timeout(static_cast<std::int64_t>(config_.drive_rpdo_timeout_ms * 1e6));
   if (!config_.ground_truth_csv.empty()) {
     const std::filesystem::path parent =
         std::filesystem::path(config_.ground_truth_csv).parent_path();
@@ -102,9 +117,12 @@ void SimService::configure(service::Context& ctx) {
       config_.physics.rate_hz, config_.ground_truth_csv.empty() ? "off" : config_.ground_truth_csv,
       config_.faults.size());
   for (const FaultEvent& f : config_.faults) {
-    logger_->info("event=fault_scheduled kind={} at_s={:.3f} node={} joint={} index={} leg={}",
-                  to_string(f.kind), rt::ns_to_s(f.at_ns), f.node, f.joint, f.index,
-                  kLegNames[static_cast<std::size_t>(f.leg)]);
+    logger_->info(
+        "event=fault_scheduled kind={} at_s={:.3f} node={} joint={} index={} leg={} bus_mask={} "
+        "rate={} duration_s={:.3f} direction={} count={} mode={}",
+        to_string(f.kind), rt::ns_to_s(f.at_ns), f.node, f.joint, f.index,
+        kLegNames[static_cast<std::size_t>(f.leg)], f.bus_mask, f.rate, rt::ns_to_s(f.duration_ns),
+        to_string(f.direction), f.count, to_string(f.corruption));
   }
   for (const sim::CadenceChange& cc : config_.physics.cadence_changes) {
     logger_->info("event=cadence_change_scheduled at_s={:.3f} factor={:.3f}", cc.at_s, cc.factor);
@@ -115,6 +133,10 @@ void SimService::configure(service::Context& ctx) {
   c_faults_ = &status_->counter("faults_injected");
   c_truth_rows_dropped_ = &status_->counter("truth_rows_dropped");
   c_send_failures_ = &status_->counter("send_failures");
+  c_frames_dropped_ = &status_->counter("frames_dropped");
+  c_frames_dropped_in_ = &status_->counter("frames_dropped_in");
+  c_frames_corrupted_ = &status_->counter("frames_corrupted");
+  c_rpdo_timeouts_ = &status_->counter("drive_rpdo_timeouts");
   rt_log_->define(kEvFault, spdlog::level::warn, "event=fault_injected kind={i0} at_ms={i1}");
   rt_log_->define(kEvBoot, spdlog::level::info, "event=nodes_booted");
 }
@@ -214,6 +236,17 @@ void SimService::apply_faults(std::int64_t now_ns) noexcept {
       case FaultKind::kMissedHeelStrike:
         sim_->miss_next_heel_strike(f.leg);
         break;
+      case FaultKind::kFrameLoss:
+        for (std::size_t b = 0; b < faulty_.size(); ++b) {
+          if ((f.bus_mask >> b & 1U) == 0) continue;
+          faulty_[b]->set_loss(f.rate, f.direction, f.duration_ns > 0 ? now_ns + f.duration_ns : 0);
+        }
+        break;
+      case FaultKind::kCorruptBurst:
+        for (std::size_t b = 0; b < faulty_.size(); ++b) {
+          if ((f.bus_mask >> b & 1U) != 0) faulty_[b]->corrupt_next(f.count, f.corruption);
+        }
+        break;
     }
     c_faults_->fetch_add(1, std::memory_order_relaxed);
     rt_log_->record(kEvFault, now_ns, static_cast<std::int64_t>(f.kind),
@@ -261,6 +294,18 @@ std::int64_t SimService::update(std::int64_t now_ns) noexcept {
   c_frames_out_->store(c.frames_out, std::memory_order_relaxed);
   c_syncs_->store(c.syncs, std::memory_order_relaxed);
   c_send_failures_->store(c.send_failures, std::memory_order_relaxed);
+  std::uint64_t dropped = 0;
+  std::uint64_t dropped_in = 0;
+  std::uint64_t corrupted = 0;
+  for (const FaultyBus* bus : faulty_) {
+    dropped += bus->fault_counters().dropped_sent + bus->fault_counters().dropped_received;
+    dropped_in += bus->fault_counters().dropped_received;
+    corrupted += bus->fault_counters().corrupted;
+  }
+  c_frames_dropped_->store(dropped, std::memory_order_relaxed);
+  c_frames_dropped_in_->store(dropped_in, std::memory_order_relaxed);
+  c_frames_corrupted_->store(corrupted, std::memory_order_relaxed);
+  c_rpdo_timeouts_->store(c.rpdo_timeouts, std::memory_order_relaxed);
   return now;
 }
 
@@ -278,6 +323,7 @@ void SimService::shutdown() noexcept {
   if (writer_.joinable()) writer_.join();
   devices_.reset();
   for (auto& b : buses_) b->close();
+  faulty_.clear();
   buses_.clear();
   truth_log_.reset();
 }

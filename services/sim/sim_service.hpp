@@ -12,6 +12,7 @@
 
 #include "can/frame_map.hpp"
 #include "fault_schedule.hpp"
+#include "faulty_bus.hpp"
 #include "io/bus_set.hpp"
 #include "io/device_emulator.hpp"
 #include "rt/spsc_queue.hpp"
@@ -30,6 +31,9 @@ struct SimServiceConfig {
   std::string ground_truth_csv;        ///< "" = no log
   double ground_truth_rate_hz = 1000;  ///< rows per second
   std::vector<FaultEvent> faults;
+  /// The drives' RPDO deadline (io::DeviceEmulator): torque off and disabled when the master
+  /// sends nothing for this long [ms]; 0: not monitored.
+  double drive_rpdo_timeout_ms = 3.0;
 
   static SimServiceConfig from_config(const config::Node& root,
                                       const std::map<std::string, std::string>& options);
@@ -59,7 +63,8 @@ class SimService final : public service::Service {
   logging::RtLog* rt_log_ = nullptr;
 
   std::unique_ptr<sim::Simulator> sim_;
-  std::vector<std::unique_ptr<can::CanBus>> buses_;
+  std::vector<std::unique_ptr<can::CanBus>> buses_;  // each a FaultyBus around the real bus
+  std::vector<FaultyBus*> faulty_;                   // the same objects, for the bus faults
   std::unique_ptr<io::DeviceEmulator> devices_;
 
   bool booted_ = false;
@@ -82,6 +87,10 @@ class SimService final : public service::Service {
   std::atomic<std::uint64_t>* c_faults_ = nullptr;
   std::atomic<std::uint64_t>* c_truth_rows_dropped_ = nullptr;
   std::atomic<std::uint64_t>* c_send_failures_ = nullptr;
+  std::atomic<std::uint64_t>* c_frames_dropped_ = nullptr;
+  std::atomic<std::uint64_t>* c_frames_dropped_in_ = nullptr;
+  std::atomic<std::uint64_t>* c_frames_corrupted_ = nullptr;
+  std::atomic<std::uint64_t>* c_rpdo_timeouts_ = nullptr;
 };
 
 }  // namespace exo::sim_service

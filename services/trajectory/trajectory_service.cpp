@@ -25,7 +25,34 @@ enum Event : std::uint16_t {
   kEvPolicyRefused,
   kEvGaitState,
   kEvCycleDiscarded,
+  kEvInputRejected,
 };
+
+// Which input kEvInputRejected names.
+enum RejectedInput : std::int64_t {
+  kRejectedFrame = 0,
+  kRejectedIntent = 1,
+  kRejectedPhaseInvalid = 2,
+  kRejectedPhaseStale = 3,
+  kRejectedPhaseAhead = 4,
+};
+
+bool finite_frame(const exo::SensorFrame& f) noexcept {
+  for (std::size_t j = 0; j < kJoints; ++j) {
+    if (!std::isfinite(f.q_rad()[j]) || !std::isfinite(f.qd_rad_s()[j]) ||
+        !std::isfinite(f.cuff_force_n()[j])) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool finite_intent(const exo::IntentEstimate& e) noexcept {
+  for (std::size_t j = 0; j < kJoints; ++j) {
+    if (!std::isfinite(e.q_intent_rad()[j])) return false;
+  }
+  return true;
+}
 
 const char* gait_state_name(motion::GaitState s) {
   switch (s) {
@@ -179,6 +206,10 @@ StartPolicy choose_start_policy(const TrajectoryConfig& config, const std::strin
     sim::GaitProfile profile;
     try {
       profile = sim::GaitProfile::load(config.default_profile);
+    } catch (const config::ConfigError& e) {
+      // The profile's own error (its file and key) without a second "config error:" prefix.
+      throw config::ConfigError(file_name, "trajectory.default_policy.profile",
+                                e.file() + ": " + e.key_path() + ": " + e.problem());
     } catch (const std::exception& e) {
       throw config::ConfigError(file_name, "trajectory.default_policy.profile", e.what());
     }
@@ -293,6 +324,9 @@ void TrajectoryService::load_config(const config::Node& root,
     throw config::ConfigError(config_file_.empty() ? "<defaults>" : config_file_, "motion",
                               e.what());
   }
+  // Here and not in configure(): a default policy file or profile that cannot be used is a bad
+  // configuration, refused (exit 2, one line) before any DDS entity exists.
+  start_ = choose_start_policy(config_, config_file_);
 }
 
 void TrajectoryService::configure(service::Context& ctx) {
@@ -301,7 +335,7 @@ void TrajectoryService::configure(service::Context& ctx) {
   rt_log_ = ctx.rt_log;
   if (ctx.participant == nullptr) throw std::runtime_error("exo_trajectory needs DDS");
 
-  StartPolicy start = choose_start_policy(config_, ctx.config_file);
+  const StartPolicy& start = start_;
   if (!start.refused.empty()) {
     logger_->error("event=policy_file_refused reason=\"{}\" using=\"{}\"", start.refused,
                    start.source);
@@ -355,6 +389,7 @@ void TrajectoryService::configure(service::Context& ctx) {
   counters_.gait_samples = &status_->counter("gait_samples");
   counters_.desired_published = &status_->counter("desired_published");
   counters_.stale_samples = &status_->counter("stale_samples");
+  counters_.seq_restarts = &status_->counter("seq_restarts");
   counters_.invalid_inputs = &status_->counter("invalid_inputs");
   counters_.unmatched_frames = &status_->counter("unmatched_frames");
   counters_.unmatched_intents = &status_->counter("unmatched_intents");
@@ -373,6 +408,9 @@ void TrajectoryService::configure(service::Context& ctx) {
   counters_.policy_save_failures = &status_->counter("policy_save_failures");
   counters_.learner_record_readers = &status_->counter("learner_record_readers");
   counters_.learner_policy_writers = &status_->counter("learner_policy_writers");
+  counters_.rejected_frames = &status_->counter("rejected_frames");
+  counters_.rejected_intents = &status_->counter("rejected_intents");
+  counters_.phases_ahead = &status_->counter("phases_ahead");
 
   rt_log_->define(kEvStarted, spdlog::level::info, "event=trajectory_started seq={i0}");
   rt_log_->define(kEvPolicyAppliedRight, spdlog::level::info,
@@ -384,6 +422,11 @@ void TrajectoryService::configure(service::Context& ctx) {
   rt_log_->define(kEvGaitState, spdlog::level::info, "event=gait_state state={i0} seq={i1}");
   rt_log_->define(kEvCycleDiscarded, spdlog::level::info,
                   "event=cycle_discarded leg={i0} outcome={i1}");
+  rt_log_->define(kEvInputRejected, spdlog::level::warn,
+                  "event=input_rejected input={i0} seq={i1} "
+                  "what=\"0 SensorFrame non-finite, 1 IntentEstimate non-finite, 2 GaitPhase "
+                  "non-finite (output held), 3 GaitPhase seq repeated or going back, 4 GaitPhase "
+                  "seq ahead of every SensorFrame\"");
 
   logger_->info(
       "event=configured pilot={} policy_file=\"{}\" start_policy=\"{}\" policy_id={} "
@@ -410,14 +453,35 @@ service::LoopSpec TrajectoryService::loop_spec() const {
 }
 
 std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
+  // Inputs with non-finite values never enter the rings: the match by seq then falls back to
+  // the newest good one (counted as unmatched).
   while (frame_reader_->take(frame_in_)) {
+    if (!finite_frame(frame_in_)) {
+      counters_.rejected_frames->fetch_add(1, std::memory_order_relaxed);
+      frame_reader_->note_invalid();
+      rt_log_->record(kEvInputRejected, now_ns, kRejectedFrame,
+                      static_cast<std::int64_t>(frame_in_.seq()));
+      continue;
+    }
     frames_[frame_in_.seq() % kRing] = frame_in_;
-    if (!have_frame_ || frame_in_.seq() > newest_frame_seq_) newest_frame_seq_ = frame_in_.seq();
+    // Far behind the newest (more than the ring): exo_can_io restarted its count.
+    if (!have_frame_ || frame_in_.seq() > newest_frame_seq_ ||
+        frame_in_.seq() + kRing < newest_frame_seq_) {
+      newest_frame_seq_ = frame_in_.seq();
+    }
     have_frame_ = true;
   }
   while (intent_reader_->take(intent_in_)) {
+    if (!finite_intent(intent_in_)) {
+      counters_.rejected_intents->fetch_add(1, std::memory_order_relaxed);
+      intent_reader_->note_invalid();
+      rt_log_->record(kEvInputRejected, now_ns, kRejectedIntent,
+                      static_cast<std::int64_t>(intent_in_.seq()));
+      continue;
+    }
     intents_[intent_in_.seq() % kRing] = intent_in_;
-    if (!have_intent_ || intent_in_.seq() > newest_intent_seq_) {
+    if (!have_intent_ || intent_in_.seq() > newest_intent_seq_ ||
+        intent_in_.seq() + kRing < newest_intent_seq_) {
       newest_intent_seq_ = intent_in_.seq();
     }
     have_intent_ = true;
@@ -434,6 +498,16 @@ std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
   }
   std::int64_t stamp = -1;
   while (phase_reader_->take(phase_in_)) {
+    // Every GaitPhase derives from a SensorFrame this process reads too: one far ahead of the
+    // newest frame is not from exo_gait_phase, and taking it would make every later (good)
+    // sample look stale to the generator.
+    if (have_frame_ && phase_in_.seq() > newest_frame_seq_ + kRing) {
+      counters_.phases_ahead->fetch_add(1, std::memory_order_relaxed);
+      phase_reader_->note_invalid();
+      rt_log_->record(kEvInputRejected, now_ns, kRejectedPhaseAhead,
+                      static_cast<std::int64_t>(phase_in_.seq()));
+      continue;
+    }
     process(phase_in_, now_ns);
     stamp = phase_in_.source_stamp_ns();
   }
@@ -487,6 +561,14 @@ void TrajectoryService::process(const exo::GaitPhase& phase, std::int64_t now_ns
   motion::GaitSample gait;
   to_gait_sample(phase, gait);
   const motion::DesiredSample out = generator_->update(gait, measured);
+  if (out.status == motion::UpdateStatus::kStale ||
+      out.status == motion::UpdateStatus::kInvalidInput) {
+    phase_reader_->note_invalid();
+    rt_log_->record(
+        kEvInputRejected, now_ns,
+        out.status == motion::UpdateStatus::kStale ? kRejectedPhaseStale : kRejectedPhaseInvalid,
+        static_cast<std::int64_t>(seq));
+  }
   if (out.status != motion::UpdateStatus::kStale) {
     to_desired_trajectory(out, desired_);
     (void)desired_writer_->publish(desired_);
@@ -520,6 +602,7 @@ void TrajectoryService::process(const exo::GaitPhase& phase, std::int64_t now_ns
   const motion::GeneratorCounters& c = generator_->counters();
   counters_.gait_samples->fetch_add(1, std::memory_order_relaxed);
   counters_.stale_samples->store(c.stale_samples, std::memory_order_relaxed);
+  counters_.seq_restarts->store(c.seq_restarts, std::memory_order_relaxed);
   counters_.invalid_inputs->store(c.invalid_inputs, std::memory_order_relaxed);
   counters_.unmatched_frames->store(unmatched_frames_, std::memory_order_relaxed);
   counters_.unmatched_intents->store(unmatched_intents_, std::memory_order_relaxed);

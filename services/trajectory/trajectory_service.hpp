@@ -7,10 +7,12 @@
 ///
 /// Threads and hand-overs (the real-time thread takes no lock and allocates nothing):
 ///   * real-time thread (update()): drains SensorFrame and IntentEstimate into small rings keyed
-///     by seq, takes each GaitPhase, matches the frame and intent of its seq (else the newest,
-///     counted), steps the generator, queues DesiredTrajectory (RtWriter) and completed cycles
-///     (CycleRecordQueue); offers queued policies to the generator (applied per leg at its next
-///     heel strike).
+///     by seq (one with a non-finite value is refused and counted: the newest good one stands
+///     in), takes each GaitPhase (refused and counted when its seq is more than the ring ahead
+///     of the newest SensorFrame; a non-finite or stale one is counted by the generator), matches
+///     the frame and intent of its seq (else the newest, counted), steps the generator, queues
+///     DesiredTrajectory (RtWriter) and completed cycles (CycleRecordQueue); offers queued policies
+///     to the generator (applied per leg at its next heel strike).
 ///   * Fast DDS listener thread (PolicyInbox): converts each Policy sample, validates it
 ///     (motion::PolicyValidator), logs a rejection, pushes an accepted one into a lock-free SPSC
 ///     queue for the real-time thread and leaves its mean for the status thread to persist.
@@ -163,6 +165,7 @@ class TrajectoryService final : public service::Service {
 
   TrajectoryConfig config_;
   std::string config_file_;
+  StartPolicy start_;  // chosen in load_config(), used in configure()
   std::shared_ptr<spdlog::logger> logger_;
   service::StatusBoard* status_ = nullptr;
   logging::RtLog* rt_log_ = nullptr;
@@ -217,6 +220,7 @@ class TrajectoryService final : public service::Service {
     std::atomic<std::uint64_t>* gait_samples = nullptr;
     std::atomic<std::uint64_t>* desired_published = nullptr;
     std::atomic<std::uint64_t>* stale_samples = nullptr;
+    std::atomic<std::uint64_t>* seq_restarts = nullptr;
     std::atomic<std::uint64_t>* invalid_inputs = nullptr;
     std::atomic<std::uint64_t>* unmatched_frames = nullptr;
     std::atomic<std::uint64_t>* unmatched_intents = nullptr;
@@ -235,6 +239,9 @@ class TrajectoryService final : public service::Service {
     std::atomic<std::uint64_t>* policy_save_failures = nullptr;
     std::atomic<std::uint64_t>* learner_record_readers = nullptr;  ///< CycleRecord readers matched
     std::atomic<std::uint64_t>* learner_policy_writers = nullptr;  ///< Policy writers matched
+    std::atomic<std::uint64_t>* rejected_frames = nullptr;   ///< SensorFrames with non-finite q
+    std::atomic<std::uint64_t>* rejected_intents = nullptr;  ///< non-finite IntentEstimates
+    std::atomic<std::uint64_t>* phases_ahead = nullptr;      ///< GaitPhase seq ahead of every frame
   } counters_;
   // report(): the learner link's matched endpoints at the last report, to log changes.
   std::int32_t reported_record_readers_ = -1;

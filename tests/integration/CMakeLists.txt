@@ -1,4 +1,12 @@
 # Integration tests: real processes over real DDS.
+
+# The real-time audit tool checks itself: one allocation, free and lock counted on the audited
+# thread, none of another thread's; nothing reported without the tool.
+if(TARGET rt_audit)
+  add_test(NAME test_rt_audit_selftest COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rt_audit_selftest.sh
+    $<TARGET_FILE:rt_audit> $<TARGET_FILE:rt_audit_selftest>)
+  set_tests_properties(test_rt_audit_selftest PROPERTIES LABELS integration TIMEOUT 30)
+endif()
 add_executable(dds_probe dds_probe.cpp)
 target_link_libraries(dds_probe PRIVATE exo_dds exo_rt exo_types)
 target_include_directories(dds_probe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -98,9 +106,38 @@ if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND 
     EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
     EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
     EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>"
-    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" RT_AUDIT_LIB="$<TARGET_FILE:rt_audit>")
   add_dependencies(test_loop_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
-    exo_impedance exo_learner)
+    exo_impedance exo_learner rt_audit)
+endif()
+
+# The fault campaign (issue 10): each real-time service of the loop stopped for 50 ms, killed
+# and restarted; the simulator's ground truth judges the safe state and the resumption.
+if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND TARGET exo_sim
+   AND TARGET exo_can_io)
+  exo_gtest(test_fault_campaign SOURCES fault_campaign_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 300)
+  target_compile_definitions(test_fault_campaign PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RT_AUDIT_LIB="$<TARGET_FILE:rt_audit>")
+  add_dependencies(test_fault_campaign exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance rt_audit)
+endif()
+
+# The bus faults (issue 10): frame loss, damaged frames, EMCY and a drive fault in the loop.
+if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND TARGET exo_sim
+   AND TARGET exo_can_io)
+  exo_gtest(test_bus_faults SOURCES bus_fault_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 180)
+  target_compile_definitions(test_bus_faults PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_bus_faults exo_sim exo_can_io exo_gait_phase exo_trajectory exo_impedance)
 endif()
 
 # exo_learner against a fake trajectory service (policies in, cycle records out).
@@ -144,4 +181,51 @@ if(TARGET exo_experiment AND TARGET exo_learner AND TARGET exo_impedance AND TAR
     EXO_BIN_DIR="$<TARGET_FILE_DIR:exo_sim>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_experiment_distributed exo_experiment exo_sim exo_can_io exo_gait_phase
     exo_trajectory exo_impedance exo_learner exo_monitor)
+endif()
+
+# The soak of issue 10, CI-sized: the six services and a CPU hog for a minute, under the
+# real-time audit; fails on a dead service, memory growth or an audit finding
+# (scripts/soak.sh; the 10-minute run is the script's default, not in CI).
+if(TARGET rt_audit AND TARGET exo_learner AND TARGET exo_monitor)
+  add_test(NAME test_soak_minute COMMAND ${PROJECT_SOURCE_DIR}/scripts/soak.sh --seconds 60
+    --warmup 10 --audit --build ${PROJECT_BINARY_DIR})
+  set_tests_properties(test_soak_minute PROPERTIES LABELS integration TIMEOUT 240)
+endif()
+# A table of broken configuration files for every executable (issue 10): each exits 2 with one
+# line naming the key. One CTest test (the table is printed once, for docs/), hence add_test.
+if(TARGET exo_sim AND TARGET exo_can_io AND TARGET exo_gait_phase AND TARGET exo_trajectory
+   AND TARGET exo_impedance AND TARGET exo_learner AND TARGET exo_monitor
+   AND TARGET exo_experiment AND TARGET exo_optimize)
+  add_executable(test_config_table config_table_test.cpp)
+  target_link_libraries(test_config_table PRIVATE exo_test_process GTest::gtest GTest::gtest_main)
+  set_target_properties(test_config_table PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  exo_apply_warnings(test_config_table)
+  target_compile_definitions(test_config_table PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>"
+    EXO_MONITOR_BIN="$<TARGET_FILE:exo_monitor>" EXO_EXPERIMENT_BIN="$<TARGET_FILE:exo_experiment>"
+    EXO_OPTIMIZE_BIN="$<TARGET_FILE:exo_optimize>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_config_table exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance exo_learner exo_monitor exo_experiment exo_optimize)
+  add_test(NAME test_config_table COMMAND test_config_table --gtest_color=no)
+  set_tests_properties(test_config_table PROPERTIES LABELS integration TIMEOUT 60)
+endif()
+
+# Bad input on every input topic (issue 10): NaN, infinities, out-of-range values, wrong sizes,
+# repeated and backward seq into each service; rejections counted, outputs finite and bounded
+# (exo_can_io: exo_sim's ground truth), the services running normally afterwards.
+if(TARGET exo_gait_phase AND TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_sim
+   AND TARGET exo_can_io AND TARGET exo_learner)
+  exo_gtest(test_hostile_input SOURCES hostile_input_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 120)
+  target_compile_definitions(test_hostile_input PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>"
+    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_hostile_input exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance exo_learner)
 endif()

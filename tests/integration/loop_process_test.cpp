@@ -22,7 +22,9 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -35,196 +37,22 @@
 #include "exo_types/sensor_framePubSubTypes.h"
 #include "exo_types/service_statusPubSubTypes.h"
 #include "ground_truth_csv.hpp"
+#include "loop_rig.hpp"
 #include "process.hpp"
 #include "rt/clock.hpp"
 
 namespace exo {
 namespace {
 
+using test::counter_of;
+using test::drain;
+using test::Observer;
 using test::Process;
 using test::read_file;
+using test::Rig;
+using test::run_for;
+using test::Seen;
 using namespace std::chrono_literals;
-
-// The deployed configuration files with this test's domain, buses and paths.
-struct Rig {
-  int domain = test::unique_domain_id();
-  std::string dir, truth;
-
-  Rig() {
-    dir = "/tmp/exo_loop_test_" + std::to_string(getpid());
-    truth = dir + "/truth.csv";
-    std::system(("rm -rf " + dir + " && mkdir -p " + dir + "/config").c_str());
-    const std::string tag = "l" + std::to_string(getpid());
-    const std::string deployed = std::string(EXO_SOURCE_DIR) + "/deploy/config/";
-    const std::string dds = "dds: {transport: shm, domain_id: " + std::to_string(domain) + "}\n";
-    auto without_dds = [](const std::string& text) {
-      // Drops the top-level `dds:` entry, in flow or block style (its indented lines).
-      std::string out, line;
-      std::istringstream in(text);
-      bool in_dds = false;
-      while (std::getline(in, line)) {
-        if (line.rfind("dds:", 0) == 0) {
-          in_dds = true;
-          continue;
-        }
-        if (in_dds && !line.empty() && (line[0] == ' ' || line[0] == '#')) continue;
-        in_dds = false;
-        out += line + "\n";
-      }
-      return out;
-    };
-    // The deployed real-time settings (SCHED_FIFO priorities): the loop is tested as deployed.
-    auto rt_line = [&](const std::string& file) { return test::rt_line_of(deployed + file); };
-    std::ofstream(dir + "/config/sim.yaml")
-        << dds << rt_line("sim.yaml") << "sim:\n  physics_file: " << deployed
-        << "sim_physics.yaml\n  frame_map: " << deployed
-        << "frame_map.yaml\n  profile: " << EXO_SOURCE_DIR
-        << "/deploy/profiles/flat_walking.yaml\n  buses:\n    actuators: {backend: virtual, "
-        << "virtual: {name: " << tag
-        << "_act}}\n    sensors: {backend: virtual, virtual: {name: " << tag
-        << "_sen}}\n  ground_truth_csv: " << truth << "\n  ground_truth_rate_hz: 1000\n";
-    std::ofstream(dir + "/config/can_io.yaml")
-        << dds << rt_line("can_io.yaml") << "can_io:\n  frame_map: " << deployed
-        << "frame_map.yaml\n"
-        << "  buses:\n    actuators: {backend: virtual, virtual: {name: " << tag
-        << "_act}}\n    sensors: {backend: virtual, virtual: {name: " << tag << "_sen}}\n"
-        << "  master: {startup_grace_ms: 1500}\n";
-    std::ofstream(dir + "/config/gait_phase.yaml")
-        << dds << without_dds(read_file(deployed + "gait_phase.yaml"));
-    // The deployed trajectory file without persistence (and its paths made absolute).
-    std::string tr = without_dds(read_file(deployed + "trajectory.yaml"));
-    const std::string pd = "policy_dir: /var/tmp/exo/policies";
-    if (auto at = tr.find(pd); at != std::string::npos)
-      tr.replace(at, pd.size(), "policy_dir: \"\"");
-    const std::string prof = "profile: ../profiles/";
-    if (auto at = tr.find(prof); at != std::string::npos) {
-      tr.replace(at, prof.size(), "profile: " + std::string(EXO_SOURCE_DIR) + "/deploy/profiles/");
-    }
-    std::ofstream(dir + "/config/trajectory.yaml") << dds << tr;
-    std::ofstream(dir + "/config/impedance.yaml")
-        << dds << without_dds(read_file(deployed + "impedance.yaml"));
-    // The deployed learner: its motion section and start policy from this rig's trajectory
-    // file, checkpoint and progress in the rig's directory.
-    std::string ln = without_dds(read_file(deployed + "learner.yaml"));
-    auto replace_value = [&ln](const std::string& key, const std::string& value) {
-      const std::size_t at = ln.find(key + ":");
-      if (at == std::string::npos) return;
-      const std::size_t end = ln.find('\n', at);
-      ln.replace(at, end - at, key + ": " + value);
-    };
-    replace_value("motion_file", dir + "/config/trajectory.yaml");
-    replace_value("checkpoint_file", dir + "/learner_checkpoint.txt");
-    replace_value("progress_file", progress());
-    // No SPGP training here: a newly published intent model moves the via-point term's level
-    // (it compares q_d with the intent) in the middle of the run, which is a change of the
-    // objective, not learning; the intent stays exo_gait_phase's fallback (measured q).
-    replace_value("enabled", "false");
-    std::ofstream(dir + "/config/learner.yaml") << "dds: {transport: shm, domain_id: " << domain
-                                                << ", qos: {records: {history_depth: 256}}}\n"
-                                                << ln;
-  }
-  std::string progress() const { return dir + "/learner_progress.jsonl"; }
-  ~Rig() {
-    if (std::getenv("EXO_KEEP_TEST_DIR") == nullptr) std::system(("rm -rf " + dir).c_str());
-  }
-
-  Process start(const std::string& bin, const std::string& name) const {
-    return Process({bin, "--config", dir + "/config/" + name + ".yaml", "--log-level", "info"},
-                   dir + "/" + name + ".log");
-  }
-  std::string log(const std::string& name) const { return read_file(dir + "/" + name + ".log"); }
-};
-
-// The test's view of the domain. Its readers keep 2000 samples (two seconds at 1 kHz): the loop
-// itself takes most of this 2-core machine, and an observer that falls behind for a moment must
-// not lose samples (with the services' depth of 4 and a 16-slot hand-off it lost ~5 % under
-// load, which is the observer's problem, not the loop's). Samples are taken on the test's thread.
-struct Observer {
-  std::unique_ptr<dds::Participant> participant;
-  std::unique_ptr<dds::Reader<exo::SensorFramePubSubType>> frames;
-  std::unique_ptr<dds::Reader<exo::DesiredTrajectoryPubSubType>> desired;
-  std::unique_ptr<dds::Reader<exo::JointCommandPubSubType>> commands;
-  std::unique_ptr<dds::Reader<exo::ServiceStatusPubSubType>> status;
-  dds::Wakeup wake;
-  bool fifo = false;
-
-  explicit Observer(int domain) {
-    // The observer must not lose samples when the machine is loaded: its thread (and the Fast
-    // DDS threads its participant creates, which inherit the policy) run SCHED_FIFO below the
-    // loop's priorities where that is permitted; otherwise the test runs as it is.
-    sched_param p{};
-    p.sched_priority = 50;
-    fifo = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
-    dds::DdsConfig c;
-    c.domain_id = domain;
-    c.participant_name = "observer";
-    c.qos.realtime.history_depth = 2000;
-    participant = std::make_unique<dds::Participant>(c);
-    frames = std::make_unique<dds::Reader<exo::SensorFramePubSubType>>(
-        *participant, dds::topics::kSensorFrame, dds::TopicClass::kRealTime, &wake);
-    desired = std::make_unique<dds::Reader<exo::DesiredTrajectoryPubSubType>>(
-        *participant, dds::topics::kDesiredTrajectory, dds::TopicClass::kRealTime, &wake);
-    commands = std::make_unique<dds::Reader<exo::JointCommandPubSubType>>(
-        *participant, dds::topics::kJointCommand, dds::TopicClass::kRealTime, &wake);
-    status = std::make_unique<dds::Reader<exo::ServiceStatusPubSubType>>(
-        *participant, dds::topics::kServiceStatus, dds::TopicClass::kStatus, &wake);
-  }
-};
-
-struct Seen {
-  std::map<std::uint64_t, std::int64_t> frames;           // seq -> stamp
-  std::map<std::uint64_t, std::int64_t> desired;          // seq -> stamp
-  std::map<std::uint64_t, std::uint32_t> desired_policy;  // seq -> right leg's policy id
-  double kp_sum = 0.0;                                    // sum of K_P over joints and samples
-  std::uint64_t kp_samples = 0;
-  struct Command {
-    std::int64_t stamp = 0;
-    exo::ControlMode mode = exo::MODE_ZERO_TORQUE;
-    std::int64_t received_ns = 0;
-  };
-  std::map<std::uint64_t, Command> commands;
-  std::map<std::string, exo::ServiceStatus> status;              // newest per service
-  std::map<std::string, std::vector<exo::ServiceState>> states;  // every state reported
-  std::uint64_t duplicate_commands = 0;
-};
-
-void drain(Observer& o, Seen& s) {
-  exo::SensorFrame f;
-  exo::DesiredTrajectory d;
-  exo::JointCommand c;
-  exo::ServiceStatus st;
-  while (o.frames->take(f)) s.frames[f.seq()] = f.source_stamp_ns();
-  while (o.desired->take(d)) {
-    s.desired[d.seq()] = d.source_stamp_ns();
-    s.desired_policy[d.seq()] = d.policy_id()[0];
-    for (double kp : d.kp_nm_per_rad()) s.kp_sum += kp;
-    ++s.kp_samples;
-  }
-  while (o.commands->take(c)) {
-    if (s.commands.count(c.seq()) != 0) ++s.duplicate_commands;
-    s.commands[c.seq()] = Seen::Command{c.source_stamp_ns(), c.mode(), rt::now_ns()};
-  }
-  while (o.status->take(st)) {
-    s.status[st.service().c_str()] = st;
-    s.states[st.service().c_str()].push_back(st.state());
-  }
-}
-
-void run_for(Observer& o, Seen& s, std::chrono::nanoseconds d) {
-  const std::int64_t until = rt::now_ns() + d.count();
-  while (rt::now_ns() < until) {
-    (void)dds::Wakeup::wait_any({o.wake.fd()}, 10'000'000);
-    o.wake.drain();
-    drain(o, s);
-  }
-}
-
-std::optional<std::uint64_t> counter_of(const exo::ServiceStatus& s, const std::string& name) {
-  for (const exo::NamedCounter& c : s.counters()) {
-    if (name == c.name().c_str()) return c.value();
-  }
-  return std::nullopt;
-}
 
 TEST(LoopProcesses, FiveProcessesRun30sWithMatchingSeqThenHoldAndSafeStateOnKills) {
   Rig rig;
@@ -438,27 +266,82 @@ double json_number(const std::string& line, const std::string& key) {
   return std::stod(line.substr(at + key.size() + 3));
 }
 
+// Deadline misses of the real-time services, from the newest ServiceStatus of each.
+std::uint64_t loop_misses(const Seen& s) {
+  std::uint64_t sum = 0;
+  for (const char* name : {"exo_can_io", "exo_gait_phase", "exo_trajectory", "exo_impedance"}) {
+    if (auto it = s.status.find(name); it != s.status.end()) sum += it->second.deadline_misses();
+  }
+  return sum;
+}
+
+// What the loop did while exo_learner was dead (issue 10): its deadline misses against a
+// baseline window of the same length just before, and the policies it ran.
+struct LearnerOutage {
+  double baseline_misses_per_s = 0.0;
+  double outage_misses_per_s = 0.0;
+  std::uint32_t last_policy_before = 0;  // right leg's policy id in the last sample before
+  std::set<std::uint32_t> policies_after_first_cycle;  // right leg, from 1.5 s after the kill
+  std::size_t can_io_not_active_baseline = 0;          // ServiceStatus reports not `active`
+  std::size_t can_io_not_active_outage = 0;
+};
+
+LearnerOutage kill_the_learner(Observer& obs, Process& learner) {
+  constexpr auto kWindow = 5s;
+  LearnerOutage o;
+  Seen s;
+  run_for(obs, s, 1500ms);  // every service's status seen
+  s.states.clear();
+  const std::uint64_t m0 = loop_misses(s);
+  run_for(obs, s, kWindow);
+  const std::uint64_t m1 = loop_misses(s);
+  o.baseline_misses_per_s = static_cast<double>(m1 - m0) / 5.0;
+  if (!s.desired_policy.empty()) o.last_policy_before = s.desired_policy.rbegin()->second;
+  for (exo::ServiceState st : s.states["exo_can_io"])
+    o.can_io_not_active_baseline += st != exo::STATE_ACTIVE ? 1 : 0;
+  learner.kill(SIGKILL);
+  (void)learner.wait(5s);
+  Seen dead;
+  dead.status = s.status;
+  run_for(obs, dead, 1500ms);  // a gait cycle: the policy sent last may still start
+  dead.desired_policy.clear();
+  dead.states.clear();
+  const std::uint64_t m2 = loop_misses(dead);
+  run_for(obs, dead, kWindow);
+  o.outage_misses_per_s = static_cast<double>(loop_misses(dead) - m2) / 5.0;
+  for (const auto& [seq, id] : dead.desired_policy) o.policies_after_first_cycle.insert(id);
+  for (exo::ServiceState st : dead.states["exo_can_io"])
+    o.can_io_not_active_outage += st != exo::STATE_ACTIVE ? 1 : 0;
+  return o;
+}
+
 // The README's main command in a test: the five real-time processes and exo_learner on one
 // host. The learner completes updates on both legs, its policies run (DesiredTrajectory carries
 // them), and the cost of the rollouts falls (first three updates of each leg against the last
-// three); the real-time loop keeps going meanwhile.
+// three); the real-time loop keeps going meanwhile. After three updates per leg the learner is
+// killed (SIGKILL): the loop keeps the last accepted policy with no more deadline misses than
+// before; restarted, the learner resumes from its checkpoint and learning goes on.
 TEST(LoopProcesses, LearnerOnTheSameHostCompletesUpdatesAndTheCostFalls) {
   Rig rig;
+  rig.audit_rt(RT_AUDIT_LIB);  // new policies arriving on the real-time path, too
   Process sim = rig.start(EXO_SIM_BIN, "sim");
   Process io = rig.start(EXO_CAN_IO_BIN, "can_io");
   Process gp = rig.start(EXO_GAIT_PHASE_BIN, "gait_phase");
   Process tr = rig.start(EXO_TRAJECTORY_BIN, "trajectory");
   Process imp = rig.start(EXO_IMPEDANCE_BIN, "impedance");
-  Process ln = rig.start(EXO_LEARNER_BIN, "learner");
+  auto ln = std::make_unique<Process>(rig.start(EXO_LEARNER_BIN, "learner"));
   Observer obs(rig.domain);
   Seen s;
+  std::optional<LearnerOutage> outage;
+  double last_update_before_kill = 0;
+  std::size_t updates_before_kill = 0;
 
   // About 9 s per update and leg (6 rollouts and the mean, one gait cycle each): 10 each.
   std::vector<std::string> updates;
   std::array<std::vector<double>, 2> batch_cost;
   bool learner_policy_ran = false;
   std::vector<double> kp_per_second;
-  const std::int64_t until = rt::now_ns() + 150'000'000'000;
+  const std::int64_t until = rt::now_ns() + 180'000'000'000;
   while (rt::now_ns() < until) {
     run_for(obs, s, 1s);
     for (const auto& [seq, d] : s.desired_policy) learner_policy_ran = learner_policy_ran || d != 0;
@@ -480,9 +363,48 @@ TEST(LoopProcesses, LearnerOnTheSameHostCompletesUpdatesAndTheCostFalls) {
       const std::size_t leg = u.find("\"leg\":\"left\"") != std::string::npos ? 1 : 0;
       batch_cost[leg].push_back(json_number(u, "batch_cost"));
     }
+    if (!outage && batch_cost[0].size() >= 3 && batch_cost[1].size() >= 3) {
+      outage = kill_the_learner(obs, *ln);
+      // The progress lines the dead learner wrote (the checkpoint precedes each line).
+      updates.clear();
+      std::ifstream again(rig.progress());
+      while (std::getline(again, line)) {
+        if (line.find("\"update\"") != std::string::npos) updates.push_back(line);
+      }
+      updates_before_kill = updates.size();
+      last_update_before_kill = json_number(updates.back(), "update");
+      ln = std::make_unique<Process>(rig.start(EXO_LEARNER_BIN, "learner", "learner_restarted"));
+      continue;
+    }
     if (batch_cost[0].size() >= 10 && batch_cost[1].size() >= 10) break;
-    ASSERT_TRUE(ln.running()) << rig.log("learner");
+    ASSERT_TRUE(ln->running()) << rig.log(outage ? "learner_restarted" : "learner");
   }
+  ASSERT_TRUE(outage.has_value()) << "the learner never reached three updates per leg";
+  std::printf(
+      "learner killed: loop deadline misses %.1f/s (baseline %.1f/s), exo_can_io not active "
+      "%zu times (baseline %zu), policies run after the first cycle: %zu (id %u; last before "
+      "the kill %u)\n",
+      outage->outage_misses_per_s, outage->baseline_misses_per_s, outage->can_io_not_active_outage,
+      outage->can_io_not_active_baseline, outage->policies_after_first_cycle.size(),
+      outage->policies_after_first_cycle.empty() ? 0U : *outage->policies_after_first_cycle.begin(),
+      outage->last_policy_before);
+  // The loop rode out the learner's death: one policy, a learner's (id 0 is the default), and
+  // no more misses than this VM shows anyway (bench_timer_jitter: it misses 3 ms deadlines
+  // with nothing else running; the same bound as the learner-link outage of the netns test).
+  EXPECT_EQ(outage->policies_after_first_cycle.size(), 1u)
+      << "the policy changed with no learner alive";
+  EXPECT_EQ(outage->policies_after_first_cycle.count(0), 0u) << "fell back to the default policy";
+  EXPECT_LE(outage->outage_misses_per_s, 2.0 * outage->baseline_misses_per_s + 10.0);
+  // exo_can_io's watchdog trips now and then on this VM anyway (docs/reliability.md, "The
+  // loop under load"): against the baseline window.
+  EXPECT_LE(outage->can_io_not_active_outage, 2 * outage->can_io_not_active_baseline + 2)
+      << "exo_can_io left operation more often without a learner";
+  // Restarted from its checkpoint: the update count went on, it did not start over.
+  ASSERT_GT(updates.size(), updates_before_kill) << rig.log("learner_restarted");
+  EXPECT_GT(json_number(updates[updates_before_kill], "update"), last_update_before_kill)
+      << updates[updates_before_kill];
+  EXPECT_NE(rig.log("learner_restarted").find("event=resumed"), std::string::npos)
+      << rig.log("learner_restarted");
   ASSERT_GE(batch_cost[0].size(), 8u) << "too few updates of the right leg; log:\n"
                                       << rig.log("learner");
   ASSERT_GE(batch_cost[1].size(), 8u) << "too few updates of the left leg";
@@ -533,8 +455,18 @@ TEST(LoopProcesses, LearnerOnTheSameHostCompletesUpdatesAndTheCostFalls) {
         << "exo_can_io left operation while learning";
   }
   ASSERT_NE(s.status.count("exo_learner"), 0u);
-  ln.kill(SIGTERM);
-  EXPECT_EQ(ln.wait(10s), 0);
+  ln->kill(SIGTERM);
+  EXPECT_EQ(ln->wait(10s), 0);
+  // The real-time audit of the loop services while they ran learner policies.
+  for (Process* p : {&imp, &tr, &gp, &io, &sim}) p->kill(SIGTERM);
+  for (Process* p : {&imp, &tr, &gp, &io, &sim}) EXPECT_EQ(p->wait(10s), 0);
+  const std::vector<test::RtAuditLine> audit = test::rt_audit_lines(rig.audit_file());
+  for (const test::RtAuditLine& a : audit) std::printf("%s\n", a.line.c_str());
+  EXPECT_GE(audit.size(), 6u) << "a service wrote no audit report";
+  for (const test::RtAuditLine& a : audit) {
+    EXPECT_GT(a.audited_s, 10.0) << a.line;
+    EXPECT_EQ(a.allocations + a.frees + a.locks, 0u) << a.line;
+  }
 }
 }  // namespace
 }  // namespace exo

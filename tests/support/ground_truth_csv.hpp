@@ -3,6 +3,7 @@
 /// sample) into columns by name, for process tests that check what the drives really did.
 /// A torn last row (the simulator was killed mid-write) is skipped.
 
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -23,13 +24,17 @@ class GroundTruthCsv {
     while (std::getline(in, line)) {
       const std::vector<std::string> cells = split(line);
       if (cells.size() != names.size()) continue;
-      try {
-        std::vector<double> row(cells.size());
-        for (std::size_t i = 0; i < cells.size(); ++i) row[i] = std::stod(cells[i]);
-        for (std::size_t i = 0; i < cells.size(); ++i) columns_[i].push_back(row[i]);
-      } catch (const std::exception&) {
-        // a cell cut short: skip the row
+      // strtod, not stod: stod throws on a subnormal value (2.47e-323, a torque decaying to
+      // zero), which silently dropped those rows.
+      std::vector<double> row(cells.size());
+      bool whole = true;
+      for (std::size_t i = 0; i < cells.size() && whole; ++i) {
+        char* end = nullptr;
+        row[i] = std::strtod(cells[i].c_str(), &end);
+        whole = end != cells[i].c_str() && *end == '\0';  // a cell cut short: skip the row
       }
+      if (!whole) continue;
+      for (std::size_t i = 0; i < cells.size(); ++i) columns_[i].push_back(row[i]);
     }
   }
 

@@ -3,14 +3,17 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -23,8 +26,11 @@ Process::Process(std::vector<std::string> argv, const std::string& stderr_to_fil
   pid_ = fork();
   if (pid_ < 0) throw std::runtime_error("fork failed");
   if (pid_ == 0) {
-    // Child: stdout to the pipe, a fresh signal mask, its own process group.
+    // Child: stdout to the pipe, a fresh signal mask, its own process group, and killed when
+    // the test dies (a crashed or killed test must not leave a service driving the bus). The
+    // signal follows the forking thread; tests start processes from their main thread.
     setpgid(0, 0);
+    (void)prctl(PR_SET_PDEATHSIG, SIGKILL);
     dup2(pipefd[1], STDOUT_FILENO);
     if (!stderr_to_file.empty()) {
       const int fd = open(stderr_to_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -179,7 +185,30 @@ int unique_domain_id() {
   if (const char* pinned = std::getenv("EXO_TEST_DOMAIN_ID")) return std::atoi(pinned);
   // Spread over 100..199 by pid and time: two test binaries rarely share one.
   const auto t = static_cast<long>(std::chrono::steady_clock::now().time_since_epoch().count());
-  return 100 + static_cast<int>((static_cast<long>(getpid()) * 7 + t / 1000) % 100);
+  int domain = 100 + static_cast<int>((static_cast<long>(getpid()) * 7 + t / 1000) % 100);
+  // Never one this process handed out already: its port files may be alive.
+  static std::set<int> given;
+  while (given.count(domain) != 0) domain = 100 + (domain - 99) % 100;
+  given.insert(domain);
+  remove_stale_shm_ports(domain);
+  return domain;
+}
+
+void remove_stale_shm_ports(int domain) {
+  // Fast DDS's shared-memory ports use the RTPS port numbers of the domain: 7400 + 250 d + a
+  // participant offset below 250. Killed processes leave their port files in /dev/shm, and
+  // `fastdds shm clean` does not always see them as zombies. A participant of a later test on
+  // the same domain could then open a dead port: measured in session 7, after ~300 such files
+  // a restarted service was never discovered (no data in or out) until they were removed.
+  const int first = 7400 + 250 * domain;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/dev/shm", ec)) {
+    std::string name = entry.path().filename().string();
+    if (name.rfind("sem.", 0) == 0) name = name.substr(4);
+    if (name.rfind("fastrtps_port", 0) != 0) continue;
+    const int port = std::atoi(name.c_str() + std::strlen("fastrtps_port"));
+    if (port >= first && port < first + 250) std::filesystem::remove(entry.path(), ec);
+  }
 }
 
 std::string read_file(const std::string& path) {

@@ -50,8 +50,12 @@ struct RunResult {
 };
 RunResult run_command(const std::vector<std::string>& argv, std::chrono::milliseconds timeout);
 
-/// A domain id unlikely to clash with other tests running at the same time on this host.
+/// A domain id unlikely to clash with other tests running at the same time on this host; the
+/// shared-memory port files dead processes left on it are removed first.
 int unique_domain_id();
+/// Removes Fast DDS's shared-memory port files of `domain` from /dev/shm (only safe while no
+/// live participant uses the domain).
+void remove_stale_shm_ports(int domain);
 
 /// The whole file as text; empty when it cannot be read.
 std::string read_file(const std::string& path);

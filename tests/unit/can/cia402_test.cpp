@@ -58,6 +58,7 @@ TEST(Cia402, FaultNeedsAResetRequestAndARisingEdge) {
     for (int i = 0; i < cycles; ++i) {
       device.step();
       device.on_controlword(master.step(device.statusword()));
+      master.on_sent();
     }
   };
   run(6);
@@ -71,6 +72,37 @@ TEST(Cia402, FaultNeedsAResetRequestAndARisingEdge) {
   run(8);
   EXPECT_EQ(device.state(), Cia402State::kOperationEnabled);
   EXPECT_FALSE(master.fault_reset_pending());
+}
+
+// The default frame map sends the controlword every 8th SYNC: the drive sees one step() in
+// eight. Before on_sent() the reset edge alternated on every step() and such a drive saw the
+// same phase every time, so in half of the cases (by the cycle the request came in) a fault
+// was never reset. Every phase of the request against the sending period is tried here.
+TEST(Cia402, FaultResetReachesADriveThatGetsEveryEighthControlword) {
+  for (int phase = 0; phase < 16; ++phase) {
+    Cia402Master master;
+    Cia402Device device;
+    int cycle = 0;
+    const auto run = [&](int cycles) {
+      for (int i = 0; i < cycles; ++i, ++cycle) {
+        device.step();
+        const std::uint16_t cw = master.step(device.statusword());
+        if (cycle % 8 == 0) {  // the controlword RPDO is due
+          device.on_controlword(cw);
+          master.on_sent();
+        }
+      }
+    };
+    run(64);
+    ASSERT_EQ(device.state(), Cia402State::kOperationEnabled) << "phase " << phase;
+    device.set_fault();
+    run(16 + phase);
+    ASSERT_EQ(device.state(), Cia402State::kFault) << "phase " << phase;
+    master.request_fault_reset();
+    run(80);
+    EXPECT_EQ(device.state(), Cia402State::kOperationEnabled) << "phase " << phase;
+    EXPECT_FALSE(master.fault_reset_pending()) << "phase " << phase;
+  }
 }
 
 TEST(Cia402, DeviceIgnoresAHeldFaultResetBit) {
@@ -94,6 +126,7 @@ TEST(Cia402, QuickStopAndDisableGoals) {
     for (int i = 0; i < cycles; ++i) {
       device.step();
       device.on_controlword(master.step(device.statusword()));
+      master.on_sent();
     }
   };
   run(6);

@@ -2,7 +2,10 @@
 
 #include <spdlog/sinks/ostream_sink.h>
 
+#include <atomic>
 #include <sstream>
+#include <string>
+#include <thread>
 
 #include "alloc_counter.hpp"
 #include "logging/logging.hpp"
@@ -59,6 +62,37 @@ TEST(RtLog, FullRingDropsAndReportsDrops) {
   auto logger = capture(out);
   (void)log.drain(*logger);
   EXPECT_NE(out.str().find("event=rt_log_ring_full dropped=3976"), std::string::npos) << out.str();
+}
+
+TEST(RtLog, TwoThreadsPassEveryEventInOrder) {
+  // As in the runner: the real-time thread records while the status thread drains. Without a
+  // rate limit every event is one line; the producer retries on a full ring, so none is lost.
+  RtLog log(0);
+  log.define(3, spdlog::level::info, "event=tick seq={i0}");
+  std::ostringstream out;
+  auto logger = capture(out);
+  constexpr int kEvents = 20000;
+  std::atomic<bool> done{false};
+  std::thread producer([&] {
+    for (int i = 0; i < kEvents; ++i) {
+      while (!log.record(3, i, i)) std::this_thread::yield();
+    }
+    done.store(true, std::memory_order_release);
+  });
+  std::size_t lines = 0;
+  while (!done.load(std::memory_order_acquire)) lines += log.drain(*logger);
+  producer.join();
+  lines += log.drain(*logger);
+  EXPECT_EQ(lines, static_cast<std::size_t>(kEvents));
+  std::istringstream in(out.str());
+  std::string line;
+  int next = 0;
+  while (std::getline(in, line)) {
+    if (line.find("event=tick") == std::string::npos) continue;  // ring-full reports
+    ASSERT_EQ(line, "info event=tick seq=" + std::to_string(next));
+    ++next;
+  }
+  EXPECT_EQ(next, kEvents);
 }
 
 TEST(LogConfig, RejectsUnknownLevel) {
