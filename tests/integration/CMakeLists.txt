@@ -1,5 +1,17 @@
 # Integration tests: real processes over real DDS.
 
+# A process test that runs the services under the real-time audit: RT_AUDIT_LIB is the tool
+# (tests/tools), or "" where it is not built (the sanitizer build: ASan replaces malloc), and
+# the test then runs without the audit.
+function(exo_with_rt_audit target)
+  if(TARGET rt_audit)
+    target_compile_definitions(${target} PRIVATE RT_AUDIT_LIB="$<TARGET_FILE:rt_audit>")
+    add_dependencies(${target} rt_audit)
+  else()
+    target_compile_definitions(${target} PRIVATE RT_AUDIT_LIB="")
+  endif()
+endfunction()
+
 # The real-time audit tool checks itself: one allocation, free and lock counted on the audited
 # thread, none of another thread's; nothing reported without the tool.
 if(TARGET rt_audit)
@@ -106,9 +118,10 @@ if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND 
     EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
     EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
     EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>"
-    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" RT_AUDIT_LIB="$<TARGET_FILE:rt_audit>")
+    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_loop_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
-    exo_impedance exo_learner rt_audit)
+    exo_impedance exo_learner)
+  exo_with_rt_audit(test_loop_processes)
 endif()
 
 # The fault campaign (issue 10): each real-time service of the loop stopped for 50 ms, killed
@@ -121,10 +134,10 @@ if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND 
     EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
     EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
     EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
-    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    RT_AUDIT_LIB="$<TARGET_FILE:rt_audit>")
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_fault_campaign exo_sim exo_can_io exo_gait_phase exo_trajectory
-    exo_impedance rt_audit)
+    exo_impedance)
+  exo_with_rt_audit(test_fault_campaign)
 endif()
 
 # The bus faults (issue 10): frame loss, damaged frames, EMCY and a drive fault in the loop.

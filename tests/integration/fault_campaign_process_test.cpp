@@ -244,18 +244,21 @@ TEST(FaultCampaign, EachRealTimeServiceStoppedKilledAndRestartedEndsSafeAndResum
 
   // The real-time audit: no allocation, free or lock on any real-time thread, through all of
   // the faults above (the restarted processes from their restart on).
-  const std::vector<test::RtAuditLine> audit = test::rt_audit_lines(rig.audit_file());
-  std::printf("\n");
-  for (const test::RtAuditLine& a : audit) std::printf("%s\n", a.line.c_str());
-  for (const char* name :
-       {"exo_sim", "exo_can_io", "exo_gait_phase", "exo_trajectory", "exo_impedance"}) {
-    const auto it = std::find_if(audit.begin(), audit.end(),
-                                 [&](const test::RtAuditLine& a) { return a.service == name; });
-    ASSERT_NE(it, audit.end()) << name << " wrote no audit report";
-    EXPECT_GT(it->audited_s, 1.0) << it->line;
-    EXPECT_EQ(it->allocations, 0u) << it->line;
-    EXPECT_EQ(it->frees, 0u) << it->line;
-    EXPECT_EQ(it->locks, 0u) << it->line;
+  // (Not in the sanitizer build, where the tool is not built: RT_AUDIT_LIB is "".)
+  if (!rig.audit_library.empty()) {
+    const std::vector<test::RtAuditLine> audit = test::rt_audit_lines(rig.audit_file());
+    std::printf("\n");
+    for (const test::RtAuditLine& a : audit) std::printf("%s\n", a.line.c_str());
+    for (const char* name :
+         {"exo_sim", "exo_can_io", "exo_gait_phase", "exo_trajectory", "exo_impedance"}) {
+      const auto it = std::find_if(audit.begin(), audit.end(),
+                                   [&](const test::RtAuditLine& a) { return a.service == name; });
+      ASSERT_NE(it, audit.end()) << name << " wrote no audit report";
+      EXPECT_GT(it->audited_s, 1.0) << it->line;
+      EXPECT_EQ(it->allocations, 0u) << it->line;
+      EXPECT_EQ(it->frees, 0u) << it->line;
+      EXPECT_EQ(it->locks, 0u) << it->line;
+    }
   }
 
   // The ground truth: every row's torque within the clamp and finite; per phase the safe

@@ -460,12 +460,14 @@ TEST(LoopProcesses, LearnerOnTheSameHostCompletesUpdatesAndTheCostFalls) {
   // The real-time audit of the loop services while they ran learner policies.
   for (Process* p : {&imp, &tr, &gp, &io, &sim}) p->kill(SIGTERM);
   for (Process* p : {&imp, &tr, &gp, &io, &sim}) EXPECT_EQ(p->wait(10s), 0);
-  const std::vector<test::RtAuditLine> audit = test::rt_audit_lines(rig.audit_file());
-  for (const test::RtAuditLine& a : audit) std::printf("%s\n", a.line.c_str());
-  EXPECT_GE(audit.size(), 6u) << "a service wrote no audit report";
-  for (const test::RtAuditLine& a : audit) {
-    EXPECT_GT(a.audited_s, 10.0) << a.line;
-    EXPECT_EQ(a.allocations + a.frees + a.locks, 0u) << a.line;
+  if (!rig.audit_library.empty()) {  // "" in the sanitizer build (no tool there)
+    const std::vector<test::RtAuditLine> audit = test::rt_audit_lines(rig.audit_file());
+    for (const test::RtAuditLine& a : audit) std::printf("%s\n", a.line.c_str());
+    EXPECT_GE(audit.size(), 6u) << "a service wrote no audit report";
+    for (const test::RtAuditLine& a : audit) {
+      EXPECT_GT(a.audited_s, 10.0) << a.line;
+      EXPECT_EQ(a.allocations + a.frees + a.locks, 0u) << a.line;
+    }
   }
 }
 }  // namespace
