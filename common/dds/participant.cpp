@@ -1,5 +1,7 @@
 #include "dds/participant.hpp"
 
+#include <unistd.h>
+
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -118,13 +120,19 @@ void wait_for_network(const DdsConfig& config) {
 // exo_learner got nothing, in and out). A fresh port avoids the dead one altogether. Two
 // processes starting at once may pick the same id; the second then finds the port busy and
 // Fast DDS moves it to the next one, as before. Set-up only (a mutex, file lookups).
-std::int32_t choose_participant_id(int domain_id, bool shared_memory) {
+std::int32_t choose_participant_id(int domain_id, bool shared_memory, bool udp) {
   static std::mutex mutex;
   static std::set<std::int32_t> taken;  // by this process's participants, alive or not
   const std::lock_guard<std::mutex> lock(mutex);
   std::error_code ec;
   const bool look = shared_memory && std::filesystem::is_directory("/dev/shm", ec);
-  for (std::int32_t id = 0; id < 120; ++id) {
+  // A shared-memory-only participant starts its search at an offset from the pid, so that
+  // services started at the same moment rarely pick the same id (measured: a clash left one
+  // process's status unheard in a CI run); one with UDP starts at 0, where UDP initial peers
+  // look (Fast DDS probes ids 0-3 per peer).
+  const std::int32_t first = udp ? 0 : static_cast<std::int32_t>(getpid() % 120);
+  for (std::int32_t k = 0; k < 120; ++k) {
+    const std::int32_t id = (first + k) % 120;
     if (taken.count(id) != 0) continue;
     bool used = false;
     const int meta = 7400 + 250 * domain_id + 10 + 2 * id;
@@ -171,9 +179,10 @@ Participant::Participant(const DdsConfig& config) : config_(config) {
   apply_transports(config, qos);
   apply_discovery(config, qos);
   if (qos.wire_protocol().participant_id < 0) {
-    qos.wire_protocol().participant_id =
-        choose_participant_id(config.domain_id, config.transport == Transport::kSharedMemory ||
-                                                    config.transport == Transport::kBoth);
+    qos.wire_protocol().participant_id = choose_participant_id(
+        config.domain_id,
+        config.transport == Transport::kSharedMemory || config.transport == Transport::kBoth,
+        config.transport != Transport::kSharedMemory);
   }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), qos);
   if (participant_ == nullptr) throw std::runtime_error("cannot create the DDS participant");
