@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
       "    frame_map: FILE        the same frame map exo_can_io uses (default: repository's)\n"
       "    buses: {<bus>: {backend: virtual, virtual: {name, loss_probability, delay_us, ...}}}\n"
       "    ground_truth_csv: FILE (\"\": off), ground_truth_rate_hz: 1000\n"
-      "    drive_rpdo_timeout_ms: 3  a drive with torque on that gets no RPDO for this long\n"
+      "    drive_rpdo_timeout_ms: 10  a drive with torque on that gets no RPDO for this long\n"
       "            drops its torque, disables (switch-on disabled) and sends EMCY 8250h, as\n"
       "            a drive whose master died (0: not monitored)\n"
       "    cadence_changes: [{at_s, factor}]  the pilot's cadence times factor from the first\n"

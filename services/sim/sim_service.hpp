@@ -33,7 +33,7 @@ struct SimServiceConfig {
   std::vector<FaultEvent> faults;
   /// The drives' RPDO deadline (io::DeviceEmulator): torque off and disabled when the master
   /// sends nothing for this long [ms]; 0: not monitored.
-  double drive_rpdo_timeout_ms = 3.0;
+  double drive_rpdo_timeout_ms = 10.0;  // above this VM's worst exo_can_io stalls (3 ms tripped)
 
   static SimServiceConfig from_config(const config::Node& root,
                                       const std::map<std::string, std::string>& options);
