@@ -47,9 +47,9 @@ using test::Seen;
 using namespace std::chrono_literals;
 
 constexpr double kClampNm = 40.0;  // deploy/config/can_io.yaml torque_limit_nm
-// The drives' RPDO deadline given to exo_sim: the deployed default. 2 ms meets "safe within
-// 3 ms" with margin but tripped the drives 0-6 times per run outside exo_can_io's faults on
-// this VM (a scheduling hiccup of exo_can_io longer than a period), docs/reliability.md.
+// The drives' RPDO deadline given to exo_sim: the issue's 3 ms (exo_sim's default is 10 ms,
+// since 3 ms trips on this VM's stalls of exo_can_io). 2 ms tripped the drives even more
+// often outside exo_can_io's faults, docs/reliability.md.
 constexpr double kDriveRpdoTimeoutMs = 3.0;
 
 enum class Fault { kStop50ms, kKillRestart };
