@@ -1,9 +1,11 @@
 #include "config/config.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 namespace exo::config {
 
@@ -36,13 +38,44 @@ void Node::fail(std::string_view key, const std::string& problem) const {
 
 void Node::mark(std::string_view key) const { tracker_->consumed.insert(detail::join(path_, key)); }
 
+namespace {
+
+// Edits (insert, delete, substitute) from a to b: to tell a misspelt key from a missing one.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
 YAML::Node Node::require(std::string_view key) const {
   // Keys like "name[3]" address list items already resolved by the caller.
   if (!node_.IsMap()) {
     throw ConfigError(tracker_->file, path_.empty() ? "<document>" : path_, "expected a map");
   }
   const YAML::Node value = node_[std::string(key)];
-  if (!value.IsDefined() || value.IsNull()) fail(key, "required key is missing");
+  if (!value.IsDefined() || value.IsNull()) {
+    // A required key that is missing beside an unknown one spelt almost like it: the unknown
+    // key is the mistake, and it is what the error names (as an unknown key anywhere else).
+    for (const auto& entry : node_) {
+      const std::string other = entry.first.as<std::string>("");
+      if (other.empty() || tracker_->consumed.count(detail::join(path_, other)) != 0) continue;
+      if (edit_distance(other, key) <= std::max<std::size_t>(2, key.size() / 4)) {
+        fail(other, "unknown key (did you mean '" + std::string(key) + "'? it is required)");
+      }
+    }
+    fail(key, "required key is missing");
+  }
   mark(key);
   return value;
 }

@@ -267,8 +267,8 @@ std::vector<Row> table() {
        "", "no_such_profile.yaml"},
       {"exo_experiment", expt, e, "learner file: negative sigma", K::kSideEdit, "sigma: 1.0",
        "sigma: -1.0", "experiments/knee_swing_learner.yaml", "learner.learning.sigma"},
-      {"exo_experiment", expt, e, "missing required section", K::kEdit,
-       "experiment:", "experimen:", "", "experiment"},
+      {"exo_experiment", expt, e, "misspelt required section", K::kEdit,
+       "experiment:", "experimen:", "", "experimen"},
       {"exo_experiment", expt, e, "not YAML", K::kNotYaml},
       {"exo_experiment", expt, e, "nonexistent --config", K::kNonexistent},
 

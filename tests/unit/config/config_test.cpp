@@ -85,6 +85,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "out of range"},
         BadCase{"bad enum", "rate_hz: 5\nname: x\nmode: c\n", "mode", "not one of: a, b"},
         BadCase{"missing required", "name: x\n", "rate_hz", "required key is missing"},
+        BadCase{"misspelt required", "rat_hz: 5\nname: x\n", "rat_hz",
+                "unknown key (did you mean 'rate_hz'? it is required)"},
         BadCase{"nan", "rate_hz: 5\nname: x\ninner: {gain: .nan}\n", "inner.gain", "finite"},
         BadCase{"bad syntax", "rate_hz: 5\nname: [x\n", "line 3", "bad YAML syntax"}),
     [](const auto& param_info) {
