@@ -104,7 +104,7 @@ void TrajectoryGenerator::on_heel_strike(Leg leg, std::int64_t stamp_ns,
 
 DesiredSample TrajectoryGenerator::update(const GaitSample& gait,
                                           const MeasuredSample& measured) noexcept {
-  if (has_last_ && gait.seq <= last_seq_ && gait.seq + kSeqRestartGap < last_seq_) {
+  if (has_last_ && is_seq_restart(gait.seq, last_seq_)) {
     // Far back: the count restarted (exo_can_io, which numbers the cycles, was restarted).
     // Nothing integrates across it: a fresh start from this sample on.
     ++counters_.seq_restarts;

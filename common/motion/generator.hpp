@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/joints.hpp"
+#include "core/seq.hpp"
 #include "motion/cycle_recorder.hpp"
 #include "motion/gain_schedule.hpp"
 #include "motion/motion_config.hpp"
@@ -75,11 +76,6 @@ struct DesiredSample {
   std::uint8_t cycle_complete_mask = 0;  ///< bit per leg: completed_cycle(leg) was just filled
   UpdateStatus status = UpdateStatus::kOk;
 };
-
-/// A GaitPhase seq this far or farther behind the last one is a restart of the count (a
-/// restarted exo_can_io numbers its cycles from 0 again), not a stale sample: it is taken as a
-/// fresh start. The same bound as exo_gait_phase's and exo_impedance's.
-inline constexpr std::uint64_t kSeqRestartGap = 16;
 
 /// Event counters for ServiceStatus; they only increase.
 struct GeneratorCounters {

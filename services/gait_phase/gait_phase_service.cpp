@@ -4,6 +4,7 @@
 #include <cmath>
 #include <span>
 
+#include "core/seq.hpp"
 #include "rt/rt_settings.hpp"
 
 namespace exo::gait_phase {
@@ -200,7 +201,7 @@ bool GaitPhaseService::accept(const exo::SensorFrame& frame) noexcept {
     return false;
   }
   if (have_seq_ && frame.seq() <= last_seq_) {
-    if (frame.seq() + kSeqRestartCycles >= last_seq_) {
+    if (!is_seq_restart(frame.seq(), last_seq_)) {
       // A repeated or late frame: its seq was answered (or passed) already.
       counters_.stale_frames->store(++stale_frames_, std::memory_order_relaxed);
       frame_reader_->note_invalid();

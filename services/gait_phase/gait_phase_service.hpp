@@ -81,12 +81,9 @@ class GaitPhaseService final : public service::Service {
  private:
   using Bank = std::array<spgp::Predictor, kJoints>;
   static constexpr int kNoBank = -1;
-  /// A seq this far below the newest one means exo_can_io restarted its count.
-  static constexpr std::uint64_t kSeqRestartCycles = 16;
-
   /// Real-time: false (counted, logged through the ring) for a frame that must not be used: a
   /// non-finite q, qd or cuff force, a non-positive stamp, or a seq that repeats or goes back by
-  /// at most kSeqRestartCycles (more is a restart of exo_can_io's count, taken).
+  /// at most kSeqRestartGap (core/seq.hpp; more is a restart of exo_can_io's count, taken).
   bool accept(const exo::SensorFrame& frame) noexcept;
   void process(const exo::SensorFrame& frame) noexcept;
   void take_models();

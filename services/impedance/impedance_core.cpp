@@ -106,6 +106,9 @@ void ImpedanceCore::enter_sensor_timeout() noexcept {
   ++counters_.sensor_timeouts;
 }
 
+// A restart must be told apart within what the rings hold.
+static_assert(kSeqRestartGap <= kRingSize);
+
 void ImpedanceCore::on_frame(const FrameSample& frame) noexcept {
   ++counters_.frames;
   ever_frame_ = true;
@@ -116,7 +119,7 @@ void ImpedanceCore::on_frame(const FrameSample& frame) noexcept {
     if (have_sent_ && frame.seq <= last_sent_) ++counters_.seq_restarts;
     clear_sequence();
     state_ = CoreState::kWaiting;
-  } else if (have_frame_ && frame.seq + kRingSize < newest_frame_seq_) {
+  } else if (have_frame_ && is_seq_restart(frame.seq, newest_frame_seq_)) {
     ++counters_.seq_restarts;
     clear_sequence();
   }

@@ -24,8 +24,8 @@
 ///    trajectory's (they name the frame it derives from).
 ///  - Commands leave in increasing seq: a frame or trajectory whose seq was already commanded
 ///    (or is older) never gives a second command (counted). A frame whose seq is more than
-///    kRingSize below the newest seen means exo_can_io restarted its count: the rings are
-///    cleared and the new sequence starts ("seq_restarts").
+///    kSeqRestartGap (core/seq.hpp) below the newest seen means exo_can_io restarted its count: the
+///    rings are cleared and the new sequence starts ("seq_restarts").
 ///  - No SensorFrame for `sensor_timeout_ns`: the controller is reset to zero torque with a zero
 ///    command ("sensor_timeouts"), and nothing is published (there is no cycle to answer, and
 ///    exo_can_io's own watchdog puts the drives into its safe state). When frames return, the
@@ -45,6 +45,7 @@
 #include "config/config.hpp"
 #include "control/control_config.hpp"
 #include "control/controller.hpp"
+#include "core/seq.hpp"
 
 namespace exo::impedance {
 

@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "core/seq.hpp"
 #include "motion/imitation.hpp"
 #include "motion/policy_file.hpp"
 #include "rt/rt_settings.hpp"
@@ -453,6 +454,7 @@ service::LoopSpec TrajectoryService::loop_spec() const {
 }
 
 std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
+  static_assert(kSeqRestartGap <= kRing, "a restart must be told apart within the rings");
   // Inputs with non-finite values never enter the rings: the match by seq then falls back to
   // the newest good one (counted as unmatched).
   while (frame_reader_->take(frame_in_)) {
@@ -466,7 +468,7 @@ std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
     frames_[frame_in_.seq() % kRing] = frame_in_;
     // Far behind the newest (more than the ring): exo_can_io restarted its count.
     if (!have_frame_ || frame_in_.seq() > newest_frame_seq_ ||
-        frame_in_.seq() + kRing < newest_frame_seq_) {
+        is_seq_restart(frame_in_.seq(), newest_frame_seq_)) {
       newest_frame_seq_ = frame_in_.seq();
     }
     have_frame_ = true;
@@ -481,7 +483,7 @@ std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
     }
     intents_[intent_in_.seq() % kRing] = intent_in_;
     if (!have_intent_ || intent_in_.seq() > newest_intent_seq_ ||
-        intent_in_.seq() + kRing < newest_intent_seq_) {
+        is_seq_restart(intent_in_.seq(), newest_intent_seq_)) {
       newest_intent_seq_ = intent_in_.seq();
     }
     have_intent_ = true;
