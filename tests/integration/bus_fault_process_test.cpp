@@ -96,6 +96,8 @@ TEST(BusFaults, LossDamagedFramesEmcyAndDriveFaultAreCountedSafeAndRecovered) {
   std::vector<Snapshot> snaps;
   bool reset_loss = false, reset_emcy = false, reset_drive = false;
   std::int64_t reset_loss_ns = 0, reset_emcy_ns = 0, reset_drive_ns = 0;
+  std::string reset_loss_message;  // exo_can_io's status message when the reset was sent
+  double reset_loss_s = 0;
   auto since_start = [t0] { return static_cast<double>(rt::now_ns() - t0) / 1e9; };
   while (since_start() < kEndAt) {
     run_for(obs, s, 100ms);
@@ -107,12 +109,22 @@ TEST(BusFaults, LossDamagedFramesEmcyAndDriveFaultAreCountedSafeAndRecovered) {
       snaps.push_back({since_start(), s.status.at("exo_can_io"), s.status.at("exo_sim")});
     // The operator's reset: after the 10 % loss when exo_can_io is not operational by then
     // (a drive's latched EMCY, below), and 3 s after the EMCY and the drive fault.
+    // Out of operation for the whole last second, not one sample: the simulator's clock runs
+    // behind this one by its start-up, so the 10 % loss may still be on in the first few
+    // hundred ms, and a sample taken then says nothing of a latched fault.
+    // Looked for until 1 s after kLossResetAt: a fault latched at the very end of the loss.
     if (!reset_loss && since_start() >= kLossResetAt) {
-      if (s.status.at("exo_can_io").state() != exo::STATE_ACTIVE) {
+      bool out_for_1s = true;
+      for (const Snapshot& sn : snaps) {
+        if (sn.t_s >= since_start() - 1.0 && sn.io.state() == exo::STATE_ACTIVE) out_for_1s = false;
+      }
+      if (out_for_1s) {
+        reset_loss_message = s.status.at("exo_can_io").message().c_str();
         io.kill(SIGUSR2);
         reset_loss_ns = rt::now_ns();
+        reset_loss_s = since_start();
       }
-      reset_loss = true;
+      reset_loss = out_for_1s || since_start() >= kLossResetAt + 1.0;
     }
     if (!reset_emcy && since_start() >= kEmcyResetAt) {
       io.kill(SIGUSR2);
@@ -258,18 +270,19 @@ TEST(BusFaults, LossDamagedFramesEmcyAndDriveFaultAreCountedSafeAndRecovered) {
     if (rate < 0.05) {
       EXPECT_GE(active, 0.8) << "1 % loss took exo_can_io out of operation";
     }
-    if (rate < 0.05) {
-      EXPECT_GE(back, 0.0) << "not operational within 6 s of the end of 1 % loss";
-    } else if (reset_loss_ns != 0) {
+    if (rate < 0.05 || reset_loss_ns == 0) {
+      EXPECT_GE(back, 0.0) << "not operational within 6 s of the end of " << 100 * rate
+                           << " % loss (and no latched fault at the operator's reset)";
+    } else {
       // A drive whose RPDO deadline tripped (EMCY 8250h) while its error-reset EMCY was lost
       // keeps exo_can_io in fault until the operator's reset: the drive's word that the error
       // is gone never arrived, and the master does not guess. The reset brings it back.
-      const std::string message = at(kLossResetAt - 0.2).io.message().c_str();
-      const double after_reset = first_state(exo::STATE_ACTIVE, kLossResetAt + 0.2, kDlcAt - 0.5);
+      const std::string& message = reset_loss_message;
+      const double after_reset = first_state(exo::STATE_ACTIVE, reset_loss_s + 0.2, kDlcAt - 0.3);
       std::printf(
           "%-26s still in fault at the operator's reset (%s); operational %.1f s after "
           "SIGUSR2\n",
-          "", message.c_str(), after_reset < 0 ? -1.0 : after_reset - kLossResetAt);
+          "", message.c_str(), after_reset < 0 ? -1.0 : after_reset - reset_loss_s);
       EXPECT_NE(message.find("EMCY 0x8250"), std::string::npos)
           << "out of operation after the loss, but not for a drive's RPDO timeout: " << message;
       EXPECT_GE(after_reset, 0.0) << "the operator's reset did not end the fault of the loss";
