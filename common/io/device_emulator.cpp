@@ -220,6 +220,7 @@ void DeviceEmulator::on_sync(std::size_t bus, std::uint8_t counter) noexcept {
         torque_at_drives_[static_cast<int>(j)] = torque[static_cast<int>(j)];
     }
     sim_.set_torque_command(torque_at_drives_);
+    if (!torque_at_drives_.isZero(0.0)) counters_.last_torque_sync = counters_.actuator_syncs;
     received_.command_mask = 0;
   }
   fill_feedback();

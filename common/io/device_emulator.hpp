@@ -43,6 +43,9 @@ struct EmulatorCounters {
   /// Lines the drives' cycles up with the master's seq even if SYNCs were sent before the
   /// drives listened.
   std::uint8_t last_actuator_sync_counter = 0;
+  /// actuator_syncs at the newest SYNC that gave a drive a non-zero torque (0: none yet): the
+  /// SYNC the drives went to zero torque at is exact from it, however seldom it is sampled.
+  std::uint64_t last_torque_sync = 0;
   std::uint64_t rpdos = 0;
   std::uint64_t decode_errors = 0;
   std::uint64_t nmt = 0;

@@ -46,7 +46,7 @@ std::string GroundTruthLog::header() {
   legs("toe_contact_", "");
   joints("pilot_qi_", "_rad");
   joints("tau_command_", "_nm");
-  h += ",mono_ns,syncs,sync_counter";
+  h += ",mono_ns,syncs,sync_counter,last_torque_sync";
   return h;
 }
 
@@ -86,8 +86,9 @@ bool GroundTruthLog::write(const GroundTruth& t) noexcept {
   add(put_vector(row + used, kRowBytes - used, t.pilot_intended_q_rad));
   add(put_vector(row + used, kRowBytes - used, t.torque_command_nm));
   add(std::snprintf(
-      row + used, kRowBytes - used, ",%lld,%llu,%u", static_cast<long long>(t.mono_ns),
-      static_cast<unsigned long long>(t.sync_count), static_cast<unsigned>(t.sync_counter)));
+      row + used, kRowBytes - used, ",%lld,%llu,%u,%llu", static_cast<long long>(t.mono_ns),
+      static_cast<unsigned long long>(t.sync_count), static_cast<unsigned>(t.sync_counter),
+      static_cast<unsigned long long>(t.last_torque_sync)));
   row[used++] = '\n';
   if (std::fwrite(row, 1, used, file_.get()) != used) return false;
   ++rows_;

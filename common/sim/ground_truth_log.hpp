@@ -8,7 +8,9 @@
 ///   tau_applied_<joint>_nm x4, cuff_force_<joint>_n x4,
 ///   gait_phase_<leg>_rad x2, heel_contact_<leg> x2 (0/1),
 ///   toe_contact_<leg> x2 (0/1), pilot_qi_<joint>_rad x4 (intended), tau_command_<joint>_nm x4,
-///   mono_ns (CLOCK_MONOTONIC of the row, 0 in-process), syncs (SYNCs the drives received)
+///   mono_ns (CLOCK_MONOTONIC of the row, 0 in-process), syncs (SYNCs the drives received),
+///   sync_counter (the last SYNC's CiA 301 counter byte), last_torque_sync (syncs at the newest
+///   SYNC with a non-zero torque command; all three 0 in-process)
 /// Numbers are printed with %.9g; contacts as 0 or 1. docs/sim_model.md has the same list.
 ///
 /// Not meant for the real-time thread (it does file I/O), but write() allocates nothing: it

@@ -82,6 +82,8 @@ struct GroundTruth {
   std::uint64_t sync_count = 0;
   /// Counter byte of the last of those SYNCs (1..240; 0 when the master sends none).
   std::uint8_t sync_counter = 0;
+  /// `sync_count` at the newest SYNC that gave a drive a non-zero torque (0: none; exo_sim).
+  std::uint64_t last_torque_sync = 0;
   std::uint64_t step = 0;  ///< sub-steps integrated since reset
   JointVector exo_q_rad = JointVector::Zero();
   JointVector exo_qd_rad_s = JointVector::Zero();

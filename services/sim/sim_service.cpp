@@ -197,6 +197,7 @@ void SimService::step_to(std::int64_t now_ns) noexcept {
       row.mono_ns = next_row_ns_;
       row.sync_count = devices_->counters().actuator_syncs;
       row.sync_counter = devices_->counters().last_actuator_sync_counter;
+      row.last_torque_sync = devices_->counters().last_torque_sync;
       if (!truth_queue_.push(row)) {
         truth_dropped_.fetch_add(1, std::memory_order_relaxed);
         c_truth_rows_dropped_->fetch_add(1, std::memory_order_relaxed);

@@ -155,7 +155,8 @@ TEST(CanIoProcesses, SensorFramesArriveAt1kHzWithConsecutiveSeq) {
 struct KillResult {
   double after_ms = 1e9;       // from the commander's death until the drives got the safe state
   long long after_syncs = -1;  // SYNCs after the one its last command was computed for
-  double max_abs_nm = 0;       // largest torque command the drives ever saw
+  long long first_zero_row_after = -1;  // the same, of the first zero row (rows may skip SYNCs)
+  double max_abs_nm = 0;                // largest torque command the drives ever saw
 };
 
 // Starts the loop with a commander sending +-100 N m and makes it die by SIGKILL right after
@@ -197,7 +198,9 @@ KillResult kill_commander_and_measure(Rig& rig) {
   if (s.safe_mono_ns >= 0) {
     r.after_ms = static_cast<double>(s.safe_mono_ns - death_ns) / 1e6;
     r.after_syncs = s.after_syncs;
+    r.first_zero_row_after = s.first_zero_row_after;
   }
+  EXPECT_TRUE(s.exact) << "the ground truth has no last_torque_sync column";
   return r;
 }
 
@@ -208,8 +211,8 @@ TEST(CanIoProcesses, KilledControllerLeadsToSafeStateAndTorqueNeverExceedsClamp)
   const KillResult r = kill_commander_and_measure(rig);
   std::printf(
       "default (command_timeout_cycles 2): safe state at the drives %lld SYNCs (%.2f ms) after "
-      "its last command; max |torque| %.3f N m\n",
-      r.after_syncs, r.after_ms, r.max_abs_nm);
+      "its last command (first zero row +%lld); max |torque| %.3f N m\n",
+      r.after_syncs, r.after_ms, r.first_zero_row_after, r.max_abs_nm);
   EXPECT_LE(r.max_abs_nm, kClampNm);
   // The last command (for frame N) drives SYNC N+1; one late command is tolerated (the DDS
   // chain's tail), so it may also drive SYNC N+2; SYNC N+3 gets the safe state.
@@ -221,8 +224,8 @@ TEST(CanIoProcesses, StrictWatchdogGivesSafeStateWithinTwoPeriods) {
   const KillResult r = kill_commander_and_measure(rig);
   std::printf(
       "strict (command_timeout_cycles 1): safe state at the drives %lld SYNCs (%.2f ms) after "
-      "its last command; max |torque| %.3f N m\n",
-      r.after_syncs, r.after_ms, r.max_abs_nm);
+      "its last command (first zero row +%lld); max |torque| %.3f N m\n",
+      r.after_syncs, r.after_ms, r.first_zero_row_after, r.max_abs_nm);
   EXPECT_LE(r.max_abs_nm, kClampNm);
   // The last command (for frame N) drives SYNC N+1; SYNC N+2 gets the safe state.
   EXPECT_LE(r.after_syncs, 2);

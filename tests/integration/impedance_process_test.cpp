@@ -451,8 +451,11 @@ TEST(ImpedanceProcesses, CommandsEveryFrameHoldsWithoutTrajectoryAndItsDeathIsCa
   EXPECT_EQ(safe.misaligned, 0u) << "the sim's SYNC count is not the master's seq";
   EXPECT_TRUE(safe.saw_torque) << "exo_impedance's torque never reached the drives";
   ASSERT_GE(safe.safe_mono_ns, 0) << "no lasting zero torque at the drives after the kill";
-  std::printf("exo_impedance killed: zero torque at the drives %lld SYNCs after its last command\n",
-              safe.after_syncs);
+  std::printf(
+      "exo_impedance killed: zero torque at the drives %lld SYNCs after its last command (first "
+      "zero row of the ground truth at +%lld)\n",
+      safe.after_syncs, safe.first_zero_row_after);
+  EXPECT_TRUE(safe.exact) << "the ground truth has no last_torque_sync column";
   // exo_can_io's watchdog (command_timeout_cycles 2) acts at SYNC N+3 (its own test).
   EXPECT_LE(safe.after_syncs, 3);
   EXPECT_TRUE(io.running());

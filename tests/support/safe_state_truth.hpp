@@ -17,12 +17,15 @@
 namespace exo::test {
 
 struct SafeStateAtDrives {
-  long long after_syncs = -1;   ///< safe from SYNC last_seq + after_syncs on; -1: never lasting
+  long long after_syncs = -1;   ///< zero torque from SYNC last_seq + after_syncs on; -1: never
   long long safe_mono_ns = -1;  ///< first row of the lasting safe state
-  double max_abs_nm = 0;        ///< largest torque command the drives ever received
-  bool saw_torque = false;      ///< non-zero torque up to the SYNC of the last command
-  std::size_t rows = 0;         ///< rows with a SYNC count
-  std::size_t misaligned = 0;   ///< rows whose counter byte does not match their SYNC count
+  /// SYNCs after last_seq of that first row (>= after_syncs: rows may skip SYNCs).
+  long long first_zero_row_after = -1;
+  bool exact = false;          ///< after_syncs from the `last_torque_sync` column, not the rows
+  double max_abs_nm = 0;       ///< largest torque command the drives ever received
+  bool saw_torque = false;     ///< non-zero torque up to the SYNC of the last command
+  std::size_t rows = 0;        ///< rows with a SYNC count
+  std::size_t misaligned = 0;  ///< rows whose counter byte does not match their SYNC count
 };
 
 /// The safe state looked for is zero torque (the default `safe_state: zero_torque`): all four
@@ -62,7 +65,20 @@ inline SafeStateAtDrives safe_state_after_last_command(const std::string& truth_
     }
     if (!zero) r.safe_mono_ns = -1;  // torque again later: not a lasting safe state
   }
-  if (r.safe_mono_ns >= 0) r.after_syncs = safe_sync - static_cast<long long>(last_seq);
+  if (r.safe_mono_ns >= 0) {
+    r.first_zero_row_after = safe_sync - static_cast<long long>(last_seq);
+    r.after_syncs = r.first_zero_row_after;
+    // The exact SYNC: the one after the newest that carried torque. A row is only written when
+    // exo_sim's thread runs; after a stall of a few ms its rows skip SYNCs, and the first zero
+    // row may be a SYNC later than the drives' zero.
+    const std::vector<double>& last_torque = csv.column("last_torque_sync");
+    if (!last_torque.empty()) {
+      r.exact = true;
+      r.after_syncs = std::max(static_cast<long long>(last_torque.back()) + 1,
+                               static_cast<long long>(last_seq) + 1) -
+                      static_cast<long long>(last_seq);
+    }
+  }
   return r;
 }
 

@@ -159,5 +159,25 @@ TEST_F(DriveRpdoDeadline, OffByDefault) {
   EXPECT_EQ(devices_->counters().rpdo_timeouts, 0u);
 }
 
+// The SYNC the drives went to zero torque at, exact: the process tests' bound on the safe state
+// reads it from the ground truth, whose rows may skip SYNCs after a stall of exo_sim.
+TEST_F(DriveRpdoDeadline, LastTorqueSyncIsTheNewestSyncWithANonZeroCommand) {
+  devices_->boot(t_ns_);
+  master_->start(rt::now_ns());
+  EXPECT_EQ(devices_->counters().last_torque_sync, 0u);
+  ASSERT_TRUE(bring_up(JointVector::Constant(3.0)));
+  for (int i = 0; i < 5; ++i) cycle(JointVector::Constant(3.0));
+  EXPECT_EQ(devices_->counters().last_torque_sync, devices_->counters().actuator_syncs)
+      << "a SYNC with torque on every drive was not counted";
+  JointVector one = JointVector::Zero();
+  one[3] = -1.0;  // one drive is enough
+  cycle(one);
+  const std::uint64_t last = devices_->counters().actuator_syncs;
+  EXPECT_EQ(devices_->counters().last_torque_sync, last);
+  for (int i = 0; i < 4; ++i) cycle(JointVector::Zero());
+  EXPECT_EQ(devices_->counters().actuator_syncs, last + 4);
+  EXPECT_EQ(devices_->counters().last_torque_sync, last) << "a zero SYNC moved it";
+}
+
 }  // namespace
 }  // namespace exo::io

@@ -25,7 +25,7 @@ std::string temp_path(const char* name) { return ::testing::TempDir() + "/" + na
 
 TEST(GroundTruthLog, HeaderHasTheDocumentedColumns) {
   const std::vector<std::string> cols = split(GroundTruthLog::header());
-  ASSERT_EQ(cols.size(), 1u + 5u * 4u + 3u * 2u + 2u * 4u + 3u);
+  ASSERT_EQ(cols.size(), 1u + 5u * 4u + 3u * 2u + 2u * 4u + 4u);
   EXPECT_EQ(cols[0], "time_s");
   EXPECT_EQ(cols[1], "exo_q_right_hip_rad");
   EXPECT_EQ(cols[5], "pilot_q_right_hip_rad");
@@ -41,7 +41,8 @@ TEST(GroundTruthLog, HeaderHasTheDocumentedColumns) {
   EXPECT_EQ(cols[34], "tau_command_left_knee_nm");
   EXPECT_EQ(cols[35], "mono_ns");
   EXPECT_EQ(cols[36], "syncs");
-  EXPECT_EQ(cols.back(), "sync_counter");
+  EXPECT_EQ(cols[37], "sync_counter");
+  EXPECT_EQ(cols.back(), "last_torque_sync");
 }
 
 TEST(GroundTruthLog, WritesOneRowPerCallThatReadsBack) {
