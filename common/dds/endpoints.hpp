@@ -141,9 +141,11 @@ class Reader final : private fdds::DataReaderListener {
   /// and handed to `sink` (RtReader uses this so the real-time thread never calls into DDS).
   void set_sink(ReaderSink<Sample>* sink) noexcept { sink_ = sink; }
 
+  /// `sink` (may be null) is the same as set_sink(), but set before the DataReader exists: no
+  /// sample delivered at matching (transient-local history) can slip past it.
   Reader(Participant& participant, const std::string& topic_name, TopicClass cls,
-         Wakeup* wakeup = nullptr)
-      : wakeup_(wakeup) {
+         Wakeup* wakeup = nullptr, ReaderSink<Sample>* sink = nullptr)
+      : wakeup_(wakeup), sink_(sink) {
     const Sample registers_type_object{};
     (void)registers_type_object;
     fdds::Topic* topic = participant.topic(topic_name, fdds::TypeSupport(new PubSub()));

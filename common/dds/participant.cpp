@@ -6,6 +6,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
@@ -150,7 +151,8 @@ std::int32_t choose_participant_id(int domain_id, bool shared_memory, bool udp) 
 
 }  // namespace
 
-Participant::Participant(const DdsConfig& config) : config_(config) {
+Participant::Participant(const DdsConfig& config, fdds::DomainParticipantListener* listener)
+    : config_(config) {
   wait_for_network(config);
   exo_register_type_objects();
   // Intra-process delivery runs the reader's side (whose history allocates per sample in Fast
@@ -184,7 +186,9 @@ Participant::Participant(const DdsConfig& config) : config_(config) {
         config.transport == Transport::kSharedMemory || config.transport == Transport::kBoth,
         config.transport != Transport::kSharedMemory);
   }
-  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), qos);
+  // Discovery callbacks do not depend on the mask; no status goes to this listener.
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), qos,
+                                             listener, fdds::StatusMask::none());
   if (participant_ == nullptr) throw std::runtime_error("cannot create the DDS participant");
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -21,7 +22,10 @@ class Participant {
  public:
   /// Creates the participant. Throws std::runtime_error with a clear message on failure
   /// (e.g. a profile file that does not load); the service turns it into exit code 1.
-  explicit Participant(const DdsConfig& config);
+  /// `listener` (may be null; must outlive the participant) hears discovery from the first
+  /// announcement on, which a listener set after creation could miss (exo_monitor list).
+  explicit Participant(const DdsConfig& config,
+                       fdds::DomainParticipantListener* listener = nullptr);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

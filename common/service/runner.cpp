@@ -278,7 +278,7 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
   };
 
   try {
-    participant = std::make_unique<dds::Participant>(common.dds);
+    participant = std::make_unique<dds::Participant>(common.dds, service.participant_listener());
     logger->info("event=starting version={} config={} {}", EXO_VERSION,
                  args.config_file.empty() ? "<defaults>" : args.config_file,
                  participant->describe());

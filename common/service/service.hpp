@@ -92,6 +92,9 @@ class Service {
   /// failed). Checked after every cycle. Real-time safe.
   static constexpr int kKeepRunning = -1;
   virtual int exit_request() const noexcept { return kKeepRunning; }
+  /// A listener for the participant's discovery events, given to it at creation (exo_monitor);
+  /// null for the services. Called before configure().
+  virtual dds::fdds::DomainParticipantListener* participant_listener() { return nullptr; }
 };
 
 /// Static description of an executable for --help and --version.

@@ -242,3 +242,18 @@ if(TARGET exo_gait_phase AND TARGET exo_impedance AND TARGET exo_trajectory AND 
   add_dependencies(test_hostile_input exo_sim exo_can_io exo_gait_phase exo_trajectory
     exo_impedance exo_learner)
 endif()
+
+# exo_monitor against the running loop (issue 9): list, echo, hz, status, latency.
+if(TARGET exo_monitor AND TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase
+   AND TARGET exo_sim AND TARGET exo_can_io)
+  exo_gtest(test_monitor_processes SOURCES monitor_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 180)
+  target_compile_definitions(test_monitor_processes PRIVATE
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_MONITOR_BIN="$<TARGET_FILE:exo_monitor>"
+    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_monitor_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance exo_monitor)
+endif()

@@ -147,6 +147,15 @@ class GaitPhaseServiceAlloc : public ::testing::Test {
     exo::IntentEstimate e;
     while (intents_->take(e)) last_model_id_ = e.model_id();
   }
+  // Drains until the phase of frame `seq` is in, or 5 s: the publisher thread and the delivery
+  // are late by hundreds of ms on a loaded machine (a CI run saw 119 of 4700 missing at 100 ms).
+  void drain_until(std::uint64_t seq) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    do {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      drain_outputs();
+    } while (last_phase_seq_ < seq && std::chrono::steady_clock::now() < until);
+  }
 
   std::unique_ptr<dds::Participant> participant_;
   service::StatusBoard board_;
@@ -173,8 +182,7 @@ TEST_F(GaitPhaseServiceAlloc, UpdateAllocatesNothingWithTheFallbackOrAModel) {
 
   std::size_t fallback_allocs = 0;
   while (seq < 2500) fallback_allocs += cycle(++seq, true);
-  std::this_thread::sleep_for(100ms);
-  drain_outputs();
+  drain_until(seq);
   EXPECT_EQ(fallback_allocs, 0u) << "update() allocated on the real-time path (fallback intent)";
   EXPECT_EQ(last_model_id_, 0u);
 
@@ -190,8 +198,7 @@ TEST_F(GaitPhaseServiceAlloc, UpdateAllocatesNothingWithTheFallbackOrAModel) {
   ASSERT_EQ(accepted(), 1u) << "the model was not accepted";
   std::size_t model_allocs = 0;
   while (seq < 4700) model_allocs += cycle(++seq, true);
-  std::this_thread::sleep_for(100ms);
-  drain_outputs();
+  drain_until(seq);
   EXPECT_EQ(model_allocs, 0u) << "update() allocated on the real-time path (SPGP intent)";
   EXPECT_EQ(last_model_id_, 7u) << "the model was not put in use, so its path was not counted";
 

@@ -1,0 +1,295 @@
+// exo_monitor against the running loop (issue 9, "Monitoring"): list, echo, hz, status and
+// latency as a person would run them, each checked against what the loop is known to do
+// (which service writes and reads which topic, 1 kHz frames with consecutive seq, the five
+// services' status, a chain latency of a few ms); and the command line's refusals.
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "loop_rig.hpp"
+
+namespace exo {
+namespace {
+
+using test::Observer;
+using test::Process;
+using test::Rig;
+using test::run_command;
+using test::Seen;
+using namespace std::chrono_literals;
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) {
+    if (!l.empty()) out.push_back(l);
+  }
+  return out;
+}
+
+// The number after "key": in a JSON line (NAN when absent or null).
+double json_number(const std::string& line, const std::string& key, std::size_t from = 0) {
+  const std::size_t at = line.find("\"" + key + "\":", from);
+  if (at == std::string::npos) return NAN;
+  const char* p = line.c_str() + at + key.size() + 3;
+  char* end = nullptr;
+  const double v = std::strtod(p, &end);
+  return end == p ? NAN : v;
+}
+
+class MonitorOfTheLoop : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    rig_ = new Rig("monitor");
+    for (const auto& [bin, name] :
+         std::vector<std::pair<const char*, const char*>>{{EXO_SIM_BIN, "sim"},
+                                                          {EXO_CAN_IO_BIN, "can_io"},
+                                                          {EXO_GAIT_PHASE_BIN, "gait_phase"},
+                                                          {EXO_TRAJECTORY_BIN, "trajectory"},
+                                                          {EXO_IMPEDANCE_BIN, "impedance"}}) {
+      processes_->push_back(rig_->start(bin, name));
+    }
+    // Up when exo_can_io is operational and exo_impedance commands: seen by an observer of
+    // the test's own, not by the tool under test.
+    Observer obs(rig_->domain);
+    Seen s;
+    const auto until = std::chrono::steady_clock::now() + 60s;
+    while (std::chrono::steady_clock::now() < until) {
+      test::run_for(obs, s, 200ms);
+      if (s.status.count("exo_can_io") != 0 &&
+          s.status.at("exo_can_io").state() == exo::STATE_ACTIVE && s.commands.size() > 500) {
+        up_ = true;
+        break;
+      }
+    }
+    std::ofstream(config()) << "dds: {transport: shm, domain_id: " << rig_->domain << "}\n";
+  }
+  static void TearDownTestSuite() {
+    for (Process& p : *processes_) p.kill(SIGTERM);
+    for (Process& p : *processes_) (void)p.wait(10s);
+    processes_->clear();
+    delete rig_;
+    rig_ = nullptr;
+  }
+  void SetUp() override { ASSERT_TRUE(up_) << "the loop never came up"; }
+
+  static std::string config() { return rig_->dir + "/config/monitor.yaml"; }
+  static test::RunResult monitor(std::vector<std::string> args, std::chrono::seconds timeout) {
+    std::vector<std::string> argv = {Rig::binary(EXO_MONITOR_BIN)};
+    argv.insert(argv.end(), args.begin(), args.end());
+    argv.insert(argv.end(), {"--config", config(), "--log-level", "warn"});
+    return run_command(argv, timeout);
+  }
+
+  static Rig* rig_;
+  static std::vector<Process>* processes_;
+  static bool up_;
+};
+Rig* MonitorOfTheLoop::rig_ = nullptr;
+std::vector<Process>* MonitorOfTheLoop::processes_ = new std::vector<Process>();
+bool MonitorOfTheLoop::up_ = false;
+
+TEST_F(MonitorOfTheLoop, ListNamesTheServicesAndWhoWritesAndReadsEachTopic) {
+  const test::RunResult r = monitor({"list", "--duration", "3"}, 30s);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::printf("%s", r.output.c_str());
+  for (const char* name :
+       {"exo_sim", "exo_can_io", "exo_gait_phase", "exo_trajectory", "exo_impedance"}) {
+    EXPECT_TRUE(
+        std::regex_search(r.output, std::regex(std::string("\n  ") + name + "  [0-9a-f.]+  shm")))
+        << name << " not among the participants";
+  }
+  // The chain, by topic: writer first, then readers.
+  auto topic_block = [&](const std::string& topic) {
+    const std::size_t at = r.output.find("\n  " + topic + "  [");
+    if (at == std::string::npos) return std::string();
+    const std::size_t end = r.output.find("\n  exo/", at + 3);
+    return r.output.substr(at, end == std::string::npos ? std::string::npos : end - at);
+  };
+  const std::string frames = topic_block("exo/SensorFrame");
+  EXPECT_NE(frames.find("[exo::SensorFrame]  1 writer(s)"), std::string::npos) << frames;
+  EXPECT_NE(frames.find("writer  exo_can_io"), std::string::npos) << frames;
+  for (const char* reader : {"exo_gait_phase", "exo_impedance"})
+    EXPECT_NE(frames.find(std::string("reader  ") + reader), std::string::npos) << frames;
+  const std::string commands = topic_block("exo/JointCommand");
+  EXPECT_NE(commands.find("writer  exo_impedance"), std::string::npos) << commands;
+  EXPECT_NE(commands.find("reader  exo_can_io"), std::string::npos) << commands;
+  EXPECT_EQ(commands.find("writer  exo_can_io"), std::string::npos) << commands;
+  const std::string desired = topic_block("exo/DesiredTrajectory");
+  EXPECT_NE(desired.find("writer  exo_trajectory"), std::string::npos) << desired;
+  EXPECT_EQ(r.output.find("exo_monitor"), std::string::npos) << "the monitor listed itself";
+
+  const test::RunResult j = monitor({"list", "--duration", "3", "--json"}, 30s);
+  ASSERT_EQ(j.exit_code, 0) << j.output;
+  EXPECT_NE(j.output.find("{\"topic\":\"exo/SensorFrame\",\"type\":\"exo::SensorFrame\",\"kind\":"
+                          "\"writer\",\"participant\":\"exo_can_io\""),
+            std::string::npos)
+      << j.output;
+}
+
+TEST_F(MonitorOfTheLoop, EchoPrintsSamplesWithConsecutiveSeqAndStopsAtTheCount) {
+  const test::RunResult r = monitor({"echo", "SensorFrame", "--json", "--count", "20"}, 30s);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> lines = lines_of(r.output);
+  ASSERT_EQ(lines.size(), 20u) << r.output;
+  double previous = NAN;
+  int consecutive = 0;
+  for (const std::string& l : lines) {
+    ASSERT_EQ(l.rfind("{\"seq\":", 0), 0u) << l;
+    EXPECT_TRUE(
+        std::regex_search(l, std::regex(R"("q_rad":\[[-0-9.e]+,[-0-9.e]+,[-0-9.e]+,[-0-9.e]+\])")))
+        << l;
+    const double seq = json_number(l, "seq");
+    if (!std::isnan(previous)) {
+      EXPECT_GT(seq, previous) << "seq went backwards";
+      consecutive += seq == previous + 1 ? 1 : 0;
+    }
+    previous = seq;
+  }
+  // The monitor is an ordinary reader on a loaded machine: most, not all, in a row.
+  EXPECT_GE(consecutive, 15) << r.output;
+
+  const test::RunResult t = monitor({"echo", "exo/JointCommand", "--count", "3"}, 30s);
+  ASSERT_EQ(t.exit_code, 0) << t.output;
+  EXPECT_TRUE(std::regex_search(t.output, std::regex(R"(torque_nm: \[[-0-9.e]+, )"))) << t.output;
+  EXPECT_NE(t.output.find("mode: \""), std::string::npos) << t.output;
+  std::size_t separators = 0;
+  for (std::size_t at = t.output.find("---\n"); at != std::string::npos;
+       at = t.output.find("---\n", at + 1))
+    ++separators;
+  EXPECT_EQ(separators, 3u) << t.output;
+}
+
+TEST_F(MonitorOfTheLoop, EchoStopsCleanlyOnSigint) {
+  Process p({Rig::binary(EXO_MONITOR_BIN), "echo", "GaitPhase", "--config", config()},
+            rig_->dir + "/monitor_echo.log");
+  ASSERT_TRUE(p.wait_for_line("phase_rad: [", 20s).has_value()) << "no GaitPhase echoed";
+  p.kill(SIGINT);
+  EXPECT_EQ(p.wait(10s), 0) << test::read_file(rig_->dir + "/monitor_echo.log");
+}
+
+TEST_F(MonitorOfTheLoop, HzMeasuresTheOneKilohertzFrames) {
+  const test::RunResult r = monitor({"hz", "SensorFrame", "--duration", "4", "--json"}, 30s);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> lines = lines_of(r.output);
+  ASSERT_GE(lines.size(), 3u) << r.output;
+  const std::string& last = lines.back();
+  std::printf("%s\n", last.c_str());
+  const double rate = json_number(last, "rate_hz");
+  EXPECT_GT(rate, 900.0) << last;
+  EXPECT_LT(rate, 1100.0) << last;
+  EXPECT_NEAR(json_number(last, "period_mean_ms"), 1.0, 0.1) << last;
+  EXPECT_GE(json_number(last, "period_max_ms"), json_number(last, "period_min_ms")) << last;
+  EXPECT_EQ(json_number(last, "window"), 1000) << last;
+  EXPECT_LT(json_number(last, "silent_s"), 0.5) << last;
+
+  const test::RunResult text = monitor({"hz", "JointCommand", "--duration", "2"}, 30s);
+  ASSERT_EQ(text.exit_code, 0) << text.output;
+  EXPECT_TRUE(std::regex_search(text.output,
+                                std::regex(R"(exo/JointCommand: average rate [0-9.]+ Hz  min )")))
+      << text.output;
+}
+
+TEST_F(MonitorOfTheLoop, StatusTabulatesEveryServiceWithItsLoopRate) {
+  const test::RunResult r = monitor({"status", "--duration", "3.5", "--json"}, 30s);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> lines = lines_of(r.output);
+  ASSERT_GE(lines.size(), 3u) << r.output;
+  const std::string& last = lines.back();
+  for (const char* name :
+       {"exo_sim", "exo_can_io", "exo_gait_phase", "exo_trajectory", "exo_impedance"}) {
+    EXPECT_NE(last.find(std::string("\"service\":\"") + name + "\""), std::string::npos)
+        << name << " missing from " << last;
+  }
+  // exo_can_io's loop runs at 1 kHz: its rate from two status samples a second apart.
+  const std::size_t at = last.find("\"service\":\"exo_can_io\"");
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t row = last.rfind("{\"age_s\":", at);
+  const double rate = json_number(last, "rate_hz", row);
+  std::printf("exo_can_io loop rate from its status: %.1f Hz\n", rate);
+  // Its loop skips the cycles of a stall (this VM: ~920 of 1000 in a bad second).
+  EXPECT_GT(rate, 800.0) << last.substr(row, 300);
+  EXPECT_LT(rate, 1100.0) << last.substr(row, 300);
+
+  const test::RunResult table = monitor({"status", "--duration", "2.5"}, 30s);
+  ASSERT_EQ(table.exit_code, 0) << table.output;
+  EXPECT_NE(table.output.find("SERVICE          STATE        RATE_HZ"), std::string::npos)
+      << table.output;
+  // The last table: every service has had two samples by then (exo_can_io's watchdog trips
+  // now and then on this VM, so its state may be "safe" at that moment).
+  const std::string last_table = table.output.substr(table.output.rfind("SERVICE "));
+  EXPECT_TRUE(std::regex_search(last_table, std::regex("\nexo_can_io +[a-z]+ +[0-9]+\\.[0-9] ")))
+      << table.output;
+}
+
+TEST_F(MonitorOfTheLoop, LatencyOfTheChainFromTheSyncStamps) {
+  const test::RunResult r = monitor({"latency", "--duration", "3.5", "--json"}, 30s);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> lines = lines_of(r.output);
+  ASSERT_GE(lines.size(), 3u) << r.output;
+  const std::string& last = lines.back();
+  std::printf("%s\n", last.c_str());
+  EXPECT_EQ(json_number(last, "foreign_stamps"), 0) << "one host, one clock: " << last;
+  double previous_p50 = 0;
+  for (const char* topic :
+       {"exo/SensorFrame", "exo/GaitPhase", "exo/DesiredTrajectory", "exo/JointCommand"}) {
+    const std::size_t at = last.find(std::string("\"topic\":\"") + topic + "\"");
+    ASSERT_NE(at, std::string::npos) << topic;
+    EXPECT_GT(json_number(last, "samples", at), 500) << topic << ": " << last;
+    const double p50 = json_number(last, "p50_us", at);
+    EXPECT_GT(p50, 0.0) << topic;
+    EXPECT_LT(p50, 20'000.0) << topic << ": the chain takes a few ms, not tens";
+    if (std::string(topic) == "exo/JointCommand") {
+      // The command comes after the frame it is computed from.
+      EXPECT_GT(p50, previous_p50 * 0.5) << last;
+    }
+    if (std::string(topic) == "exo/SensorFrame") previous_p50 = p50;
+  }
+}
+
+// Refusals need no running system.
+TEST(MonitorCommandLine, BadCommandsTopicsAndNumbersExitWith2WithOneLineNamingThem) {
+  const std::string bin = Rig::binary(EXO_MONITOR_BIN);
+  struct Case {
+    std::vector<std::string> args;
+    std::string names;
+  };
+  for (const Case& c : std::vector<Case>{
+           {{"frobnicate"}, "unknown command 'frobnicate'"},
+           {{"echo"}, "echo needs a TOPIC"},
+           {{"hz", "--json"}, "hz needs a TOPIC"},
+           {{"echo", "Nope"}, "TOPIC: 'Nope' is not a topic of the system"},
+           {{"hz", "exo/sensorframe"}, "TOPIC: 'exo/sensorframe'"},
+           {{"echo", "SensorFrame", "--count", "-1"}, "--count: '-1'"},
+           {{"echo", "SensorFrame", "--count", "2.5"}, "--count: '2.5'"},
+           {{"list", "--duration", "soon"}, "--duration: 'soon'"},
+           {{"hz", "SensorFrame", "--window", "1"}, "--window: '1'"},
+           {{"status", "--bogus"}, "unknown argument '--bogus'"},
+       }) {
+    std::vector<std::string> argv = {bin};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    const test::RunResult r = run_command(argv, 20s);
+    std::string joined;
+    for (const std::string& a : c.args) joined += a + " ";
+    EXPECT_EQ(r.exit_code, 2) << joined << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.names), std::string::npos) << joined << "\n" << r.output;
+    EXPECT_EQ(lines_of(r.output).size(), 1u) << joined << "\n" << r.output;
+  }
+  const test::RunResult help = run_command({bin, "--help"}, 20s);
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* word : {"status ", "list ", "echo TOPIC", "hz TOPIC", "latency ", "--duration",
+                           "--count", "--window"})
+    EXPECT_NE(help.output.find(word), std::string::npos) << word << " not in --help";
+}
+
+}  // namespace
+}  // namespace exo
