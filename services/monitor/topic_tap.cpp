@@ -2,16 +2,8 @@
 
 #include <atomic>
 
-#include "exo_types/cycle_recordPubSubTypes.h"
-#include "exo_types/desired_trajectoryPubSubTypes.h"
-#include "exo_types/gait_phasePubSubTypes.h"
-#include "exo_types/intent_estimatePubSubTypes.h"
-#include "exo_types/intent_modelPubSubTypes.h"
-#include "exo_types/joint_commandPubSubTypes.h"
-#include "exo_types/policyPubSubTypes.h"
-#include "exo_types/sensor_framePubSubTypes.h"
-#include "exo_types/service_statusPubSubTypes.h"
 #include "sample_text.hpp"
+#include "topic_types.hpp"
 
 namespace exo::monitor {
 namespace {
@@ -96,33 +88,11 @@ const TopicInfo* find_topic(const std::string& name) {
 
 std::unique_ptr<Tap> make_tap(const TopicInfo& topic, dds::Participant& participant,
                               TapFormat format, dds::Wakeup* wakeup) {
-  const std::string name = topic.name;
-  if (name == dds::topics::kSensorFrame)
-    return std::make_unique<TopicTap<exo::SensorFramePubSubType>>(participant, topic, format,
-                                                                  wakeup);
-  if (name == dds::topics::kGaitPhase)
-    return std::make_unique<TopicTap<exo::GaitPhasePubSubType>>(participant, topic, format, wakeup);
-  if (name == dds::topics::kIntentEstimate)
-    return std::make_unique<TopicTap<exo::IntentEstimatePubSubType>>(participant, topic, format,
-                                                                     wakeup);
-  if (name == dds::topics::kDesiredTrajectory)
-    return std::make_unique<TopicTap<exo::DesiredTrajectoryPubSubType>>(participant, topic, format,
-                                                                        wakeup);
-  if (name == dds::topics::kJointCommand)
-    return std::make_unique<TopicTap<exo::JointCommandPubSubType>>(participant, topic, format,
-                                                                   wakeup);
-  if (name == dds::topics::kPolicy)
-    return std::make_unique<TopicTap<exo::PolicyPubSubType>>(participant, topic, format, wakeup);
-  if (name == dds::topics::kIntentModel)
-    return std::make_unique<TopicTap<exo::IntentModelPubSubType>>(participant, topic, format,
-                                                                  wakeup);
-  if (name == dds::topics::kCycleRecord)
-    return std::make_unique<TopicTap<exo::CycleRecordPubSubType>>(participant, topic, format,
-                                                                  wakeup);
-  if (name == dds::topics::kServiceStatus)
-    return std::make_unique<TopicTap<exo::ServiceStatusPubSubType>>(participant, topic, format,
-                                                                    wakeup);
-  return nullptr;
+  std::unique_ptr<Tap> tap;
+  (void)visit_type(topic, [&]<typename PubSub>(std::type_identity<PubSub>) {
+    tap = std::make_unique<TopicTap<PubSub>>(participant, topic, format, wakeup);
+  });
+  return tap;
 }
 
 }  // namespace exo::monitor

@@ -208,7 +208,7 @@ endif()
 # line naming the key. One CTest test (the table is printed once, for docs/), hence add_test.
 if(TARGET exo_sim AND TARGET exo_can_io AND TARGET exo_gait_phase AND TARGET exo_trajectory
    AND TARGET exo_impedance AND TARGET exo_learner AND TARGET exo_monitor
-   AND TARGET exo_experiment AND TARGET exo_optimize)
+   AND TARGET exo_experiment AND TARGET exo_optimize AND TARGET exo_record AND TARGET exo_replay)
   add_executable(test_config_table config_table_test.cpp)
   target_link_libraries(test_config_table PRIVATE exo_test_process GTest::gtest GTest::gtest_main)
   set_target_properties(test_config_table PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
@@ -219,9 +219,10 @@ if(TARGET exo_sim AND TARGET exo_can_io AND TARGET exo_gait_phase AND TARGET exo
     EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
     EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>"
     EXO_MONITOR_BIN="$<TARGET_FILE:exo_monitor>" EXO_EXPERIMENT_BIN="$<TARGET_FILE:exo_experiment>"
-    EXO_OPTIMIZE_BIN="$<TARGET_FILE:exo_optimize>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    EXO_OPTIMIZE_BIN="$<TARGET_FILE:exo_optimize>" EXO_RECORD_BIN="$<TARGET_FILE:exo_record>"
+    EXO_REPLAY_BIN="$<TARGET_FILE:exo_replay>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_config_table exo_sim exo_can_io exo_gait_phase exo_trajectory
-    exo_impedance exo_learner exo_monitor exo_experiment exo_optimize)
+    exo_impedance exo_learner exo_monitor exo_experiment exo_optimize exo_record exo_replay)
   add_test(NAME test_config_table COMMAND test_config_table --gtest_color=no)
   set_tests_properties(test_config_table PROPERTIES LABELS integration TIMEOUT 60)
 endif()
@@ -246,14 +247,31 @@ endif()
 # exo_monitor against the running loop (issue 9): list, echo, hz, status, latency.
 if(TARGET exo_monitor AND TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase
    AND TARGET exo_sim AND TARGET exo_can_io)
-  exo_gtest(test_monitor_processes SOURCES monitor_process_test.cpp
-    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 180)
-  target_compile_definitions(test_monitor_processes PRIVATE
+  foreach(t IN ITEMS monitor)
+    exo_gtest(test_${t}_processes SOURCES ${t}_process_test.cpp
+      DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 180)
+    target_compile_definitions(test_${t}_processes PRIVATE
+      EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+      EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+      EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+      EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>"
+      EXO_MONITOR_BIN="$<TARGET_FILE:exo_monitor>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    add_dependencies(test_${t}_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
+      exo_impedance exo_monitor)
+  endforeach()
+endif()
+
+# exo_record and exo_replay (issue 9): a recording of the loop replayed into another domain.
+if(TARGET exo_record AND TARGET exo_replay AND TARGET exo_impedance AND TARGET exo_trajectory
+   AND TARGET exo_gait_phase AND TARGET exo_sim AND TARGET exo_can_io)
+  exo_gtest(test_record_replay_processes SOURCES record_replay_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types exo_recording LABELS integration TIMEOUT 180)
+  target_compile_definitions(test_record_replay_processes PRIVATE
     EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
     EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
     EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
-    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_MONITOR_BIN="$<TARGET_FILE:exo_monitor>"
-    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_dependencies(test_monitor_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
-    exo_impedance exo_monitor)
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_RECORD_BIN="$<TARGET_FILE:exo_record>"
+    EXO_REPLAY_BIN="$<TARGET_FILE:exo_replay>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_record_replay_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance exo_record exo_replay)
 endif()

@@ -43,6 +43,12 @@ constexpr auto kRunTimeout = 5s;  // a refusal takes some 30 ms
 constexpr const char* kNotYamlText = "exo: [1, 2\n  this is: not: yaml }\n";
 constexpr const char* kMonitorBase =
     "log: {level: info}\ndds: {transport: shm}\nmonitor: {json: false, counters: false}\n";
+constexpr const char* kRecordBase =
+    "log: {level: info}\ndds: {transport: shm}\nrecord: {out: /tmp/exo_config_table.exorec, "
+    "topics: [SensorFrame]}\n";
+constexpr const char* kReplayBase =
+    "log: {level: info}\ndds: {transport: shm}\nreplay: {in: /tmp/exo_config_table_replay.exorec, "
+    "rate: 1.0, delay_s: 1.0}\n";
 constexpr const char* kOptimizeBase =
     "algorithm: efficient_pi2_cmaes\nfunction: sphere\nn: 10\nseed: 1\nruns: 1\nsigma: 1.0\n"
     "budget: 1000\ntable1: {d: 1.0}\n";
@@ -68,7 +74,10 @@ struct Row {
   const char* names = "";
 };
 
-bool is_inline(const char* base) { return base == kMonitorBase || base == kOptimizeBase; }
+bool is_inline(const char* base) {
+  return base == kMonitorBase || base == kOptimizeBase || base == kRecordBase ||
+         base == kReplayBase;
+}
 
 std::vector<Row> table() {
   const char* sim = EXO_SIM_BIN;
@@ -78,6 +87,8 @@ std::vector<Row> table() {
   const char* imp = EXO_IMPEDANCE_BIN;
   const char* learn = EXO_LEARNER_BIN;
   const char* mon = EXO_MONITOR_BIN;
+  const char* rec = EXO_RECORD_BIN;
+  const char* rep = EXO_REPLAY_BIN;
   const char* expt = EXO_EXPERIMENT_BIN;
   const char* opt = EXO_OPTIMIZE_BIN;
   const char* s = "config/sim.yaml";
@@ -251,6 +262,28 @@ std::vector<Row> table() {
       {"exo_monitor", mon, kMonitorBase, "not YAML", K::kNotYaml},
       {"exo_monitor", mon, kMonitorBase, "nonexistent --config", K::kNonexistent},
 
+      // exo_record
+      {"exo_record", rec, kRecordBase, "unknown key", K::kEdit, "topics: [", "topcs: [", "",
+       "record.topcs"},
+      {"exo_record", rec, kRecordBase, "wrong type", K::kEdit, "topics: [SensorFrame]",
+       "topics: {a: 1}", "", "record.topics"},
+      {"exo_record", rec, kRecordBase, "unknown topic", K::kEdit, "[SensorFrame]",
+       "[SensorFrame, Telemetry]", "", "record.topics"},
+      {"exo_record", rec, kRecordBase, "unwritable directory", K::kEdit,
+       "out: /tmp/exo_config_table.exorec", "out: /nonexistent_dir/run.exorec", "", "record.out"},
+      {"exo_record", rec, kRecordBase, "not YAML", K::kNotYaml},
+      {"exo_record", rec, kRecordBase, "nonexistent --config", K::kNonexistent},
+
+      // exo_replay (the base names a valid recording of one topic, written by the test)
+      {"exo_replay", rep, kReplayBase, "unknown key", K::kEdit, "rate: 1.0", "rte: 1.0", "",
+       "replay.rte"},
+      {"exo_replay", rep, kReplayBase, "negative rate", K::kEdit, "rate: 1.0", "rate: -1.0", "",
+       "replay.rate"},
+      {"exo_replay", rep, kReplayBase, "missing recording", K::kEdit,
+       "exo_config_table_replay.exorec", "exo_config_table_no_such.exorec", "", "replay.in"},
+      {"exo_replay", rep, kReplayBase, "not YAML", K::kNotYaml},
+      {"exo_replay", rep, kReplayBase, "nonexistent --config", K::kNonexistent},
+
       // exo_experiment
       {"exo_experiment", expt, e, "unknown key", K::kEdit, "warmup_s: 4", "warmup_sec: 4", "",
        "experiment.warmup_sec"},
@@ -367,6 +400,21 @@ TEST(ConfigTable, EveryExecutableRefusesEveryBrokenFileWithExitTwoAndOneLineNami
   } cleanup{dir};
   for (const char* sub : {"config", "profiles", "experiments"}) {
     fs::copy(fs::path(EXO_SOURCE_DIR) / "deploy" / sub, dir / sub, fs::copy_options::recursive);
+  }
+  {
+    // exo_replay's base: a valid recording (docs/recording.md) of one topic and no samples.
+    std::ofstream f("/tmp/exo_config_table_replay.exorec", std::ios::binary);
+    const std::string name = "exo/CycleRecord", type = "exo::CycleRecord";
+    const std::uint32_t version = 1, topics = 1;
+    const auto n_name = static_cast<std::uint16_t>(name.size());
+    const auto n_type = static_cast<std::uint16_t>(type.size());
+    f.write("EXOREC\r\n", 8);
+    f.write(reinterpret_cast<const char*>(&version), 4);
+    f.write(reinterpret_cast<const char*>(&topics), 4);
+    f.write(reinterpret_cast<const char*>(&n_name), 2);
+    f.write(name.data(), n_name);
+    f.write(reinterpret_cast<const char*>(&n_type), 2);
+    f.write(type.data(), n_type);
   }
   const int domain = test::unique_domain_id();
   const bool expect_wrong_key = std::getenv("EXO_CONFIG_TABLE_WRONG_KEY") != nullptr;

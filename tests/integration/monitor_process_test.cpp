@@ -127,6 +127,8 @@ TEST_F(MonitorOfTheLoop, ListNamesTheServicesAndWhoWritesAndReadsEachTopic) {
   const std::string desired = topic_block("exo/DesiredTrajectory");
   EXPECT_NE(desired.find("writer  exo_trajectory"), std::string::npos) << desired;
   EXPECT_EQ(r.output.find("exo_monitor"), std::string::npos) << "the monitor listed itself";
+  EXPECT_EQ(r.output.find("_fastdds_statistics"), std::string::npos)
+      << "statistics writers without the statistics profile";
 
   const test::RunResult j = monitor({"list", "--duration", "3", "--json"}, 30s);
   ASSERT_EQ(j.exit_code, 0) << j.output;
@@ -254,6 +256,33 @@ TEST_F(MonitorOfTheLoop, LatencyOfTheChainFromTheSyncStamps) {
     }
     if (std::string(topic) == "exo/SensorFrame") previous_p50 = p50;
   }
+}
+
+// deploy/dds/statistics.xml turns Fast DDS's statistics writers on: list shows them, written by
+// the service that has the profile (and, above, not without it).
+TEST(MonitorStatistics, TheStatisticsProfileAddsFastDdsStatisticsWritersThatListShows) {
+  Rig rig("monitor_stats", "",
+          "profile_file: " + std::string(EXO_SOURCE_DIR) +
+              "/deploy/dds/statistics.xml, profile_name: exo_statistics");
+  Process sim = rig.start(EXO_SIM_BIN, "sim");
+  const std::string cfg = rig.dir + "/config/monitor.yaml";
+  std::ofstream(cfg) << "dds: {transport: shm, domain_id: " << rig.domain << "}\n";
+  const test::RunResult r =
+      run_command({Rig::binary(EXO_MONITOR_BIN), "list", "--duration", "4", "--config", cfg}, 30s);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* topic :
+       {"_fastdds_statistics_history2history_latency", "_fastdds_statistics_network_latency",
+        "_fastdds_statistics_publication_throughput", "_fastdds_statistics_physical_data"}) {
+    EXPECT_TRUE(std::regex_search(
+        r.output,
+        std::regex(
+            std::string("\n  ") + topic +
+            "  \\[[a-zA-Z0-9:_]+\\]  1 writer\\(s\\), 0 reader\\(s\\)\n      writer  exo_sim\n")))
+        << topic << " not written by exo_sim:\n"
+        << r.output << rig.log("sim");
+  }
+  sim.kill(SIGTERM);
+  EXPECT_EQ(sim.wait(10s), 0) << rig.log("sim");
 }
 
 // Refusals need no running system.

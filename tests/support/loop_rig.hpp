@@ -37,13 +37,16 @@ struct Rig {
   std::string dir, truth;
 
   /// `sim_extra`: more lines of the `sim:` section (indented by two spaces), e.g. faults.
-  explicit Rig(const std::string& name = "loop", const std::string& sim_extra = "") {
+  /// `dds_settings`: the services' `dds:` keys but domain_id (e.g. a profile file).
+  explicit Rig(const std::string& name = "loop", const std::string& sim_extra = "",
+               const std::string& dds_settings = "transport: shm") {
     dir = "/tmp/exo_" + name + "_test_" + std::to_string(getpid());
     truth = dir + "/truth.csv";
     std::system(("rm -rf " + dir + " && mkdir -p " + dir + "/config").c_str());
     const std::string tag = "l" + std::to_string(getpid());
     const std::string deployed = std::string(EXO_SOURCE_DIR) + "/deploy/config/";
-    const std::string dds = "dds: {transport: shm, domain_id: " + std::to_string(domain) + "}\n";
+    const std::string dds =
+        "dds: {" + dds_settings + ", domain_id: " + std::to_string(domain) + "}\n";
     auto without_dds = [](const std::string& text) {
       // Drops the top-level `dds:` entry, in flow or block style (its indented lines).
       std::string out, line;
