@@ -30,7 +30,12 @@ class ImpedanceServiceTest : public ::testing::Test {
     ctx_.rt_log = &rt_log_;
     ctx_.wakeup = &wakeup_;
     ctx_.publisher = &publisher_;
-    const config::Document doc = config::Document::from_string("impedance: {}\n");
+    // The sensor timeout far above the test's own pauses: this thread writes each frame, and
+    // a CI run descheduled it for more than the deployed 10 ms between two frames, which the
+    // service rightly took for stopped sensors (frame 786 never commanded). The timeout has
+    // its own tests (ImpedanceCore.SensorTimeout*, ImpedanceProcesses.StoppedSensorFrames*).
+    const config::Document doc =
+        config::Document::from_string("impedance: {sensor_timeout_ms: 1000}\n");
     service_.load_config(doc.root(), {});
     doc.finish();
     service_.configure(ctx_);
@@ -94,7 +99,8 @@ class ImpedanceServiceTest : public ::testing::Test {
       }
       commanded = stamp == frame_.source_stamp_ns();
     }
-    EXPECT_TRUE(commanded) << "frame " << seq << " was never commanded";
+    EXPECT_TRUE(commanded) << "frame " << seq << " was never commanded; sensor timeouts "
+                           << service_.core().counters().sensor_timeouts;
     exo::JointCommand cmd;
     while (rt::now_ns() < give_up && last_command_.seq() != seq) {
       if (commands_->take(cmd)) {
