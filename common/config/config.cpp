@@ -58,6 +58,15 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
 
 }  // namespace
 
+std::string Node::first_unread_key() const {
+  if (!node_.IsMap()) return "";
+  for (const auto& entry : node_) {
+    const std::string key = entry.first.as<std::string>("");
+    if (!key.empty() && tracker_->consumed.count(detail::join(path_, key)) == 0) return key;
+  }
+  return "";
+}
+
 YAML::Node Node::require(std::string_view key) const {
   // Keys like "name[3]" address list items already resolved by the caller.
   if (!node_.IsMap()) {

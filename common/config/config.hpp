@@ -109,6 +109,10 @@ class Node {
   /// A sequence of maps (e.g. a list of drives), with its length in [min_len, max_len].
   std::vector<Node> children(std::string_view key, std::size_t min_len = 0,
                              std::size_t max_len = std::numeric_limits<std::size_t>::max()) const;
+  /// The first key of this map that nothing has read yet ("" when none). At start-up, with the
+  /// common sections read, a top-level one is most likely misspelt: errors about a missing
+  /// required value name it.
+  std::string first_unread_key() const;
   /// Keys of this map in document order (for maps keyed by name); marks none as read.
   std::vector<std::string> keys() const;
   /// The raw YAML of a key, read whole: its content is the caller's to check.

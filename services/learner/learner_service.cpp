@@ -8,18 +8,12 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "core/json_number.hpp"
 #include "samples.hpp"
 
 namespace exo::learner {
 
 namespace {
-
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
 
 bool file_exists(const std::string& path) {
   struct stat st {};

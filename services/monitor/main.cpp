@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "command_line.hpp"
 #include "dds/endpoints.hpp"
 #include "discovery.hpp"
 #include "exo_types/service_statusPubSubTypes.h"
@@ -53,11 +54,11 @@ class MonitorService final : public service::Service {
     if (options.count("counters") != 0) counters_ = true;
     if (auto it = options.find("service"); it != options.end()) only_ = it->second;
     duration_s_ = number_option(options, "duration", command_ == Command::kList ? 3.0 : 0.0, 0.0,
-                                1e7, "a number of seconds >= 0 (0: until SIGINT)");
+                                1e7, false, "a number of seconds >= 0 (0: until SIGINT)");
     count_ = static_cast<std::uint64_t>(
-        number_option(options, "count", 0.0, 0.0, 1e12, "a whole number >= 0 (0: no limit)"));
+        number_option(options, "count", 0.0, 0.0, 1e12, true, "a whole number >= 0 (0: no limit)"));
     window_ = static_cast<std::size_t>(
-        number_option(options, "window", 1000.0, 2.0, 1e7, "a whole number >= 2"));
+        number_option(options, "window", 1000.0, 2.0, 1e7, true, "a whole number >= 2"));
     if (command_ == Command::kEcho || command_ == Command::kHz) {
       topic_ = find_topic(topic_name_);
       if (topic_ == nullptr) {
@@ -132,21 +133,6 @@ class MonitorService final : public service::Service {
   }
 
  private:
-  static double number_option(const std::map<std::string, std::string>& options, const char* key,
-                              double fallback, double lo, double hi, const char* what) {
-    const auto it = options.find(key);
-    if (it == options.end()) return fallback;
-    char* end = nullptr;
-    const double v = std::strtod(it->second.c_str(), &end);
-    const bool whole = std::strcmp(key, "duration") == 0 || v == std::floor(v);
-    if (end == it->second.c_str() || *end != '\0' || !std::isfinite(v) || v < lo || v > hi ||
-        !whole) {
-      throw config::ConfigError("<command line>", std::string("--") + key,
-                                "'" + it->second + "' is not " + what);
-    }
-    return v;
-  }
-
   static std::string guid_prefix(dds::Participant& p) {
     std::ostringstream o;
     o << p.get()->guid().guidPrefix;

@@ -3,15 +3,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/json_number.hpp"
+
 namespace exo::monitor {
 namespace {
-
-std::string number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.9g", v);
-  return b;
-}
 
 std::string quoted(const std::string& v) {
   std::string o = "\"";
@@ -62,7 +57,7 @@ void JsonWriter::key(const char* name) {
 
 void JsonWriter::real(const char* name, double v) {
   key(name);
-  out_ += number(v);
+  out_ += json_number(v);
 }
 void JsonWriter::integer(const char* name, long long v) {
   key(name);
@@ -83,7 +78,7 @@ void JsonWriter::text(const char* name, const std::string& v) {
 void JsonWriter::reals(const char* name, const double* v, std::size_t n) {
   key(name);
   out_ += '[';
-  for (std::size_t i = 0; i < n; ++i) out_ += (i == 0 ? "" : ",") + number(v[i]);
+  for (std::size_t i = 0; i < n; ++i) out_ += (i == 0 ? "" : ",") + json_number(v[i]);
   out_ += ']';
 }
 void JsonWriter::unsigned_integers(const char* name, const std::vector<unsigned long long>& v) {
@@ -131,7 +126,7 @@ void TextWriter::line(const char* name, const std::string& value) {
   out_ += '\n';
 }
 
-void TextWriter::real(const char* name, double v) { line(name, number(v)); }
+void TextWriter::real(const char* name, double v) { line(name, json_number(v)); }
 void TextWriter::integer(const char* name, long long v) { line(name, std::to_string(v)); }
 void TextWriter::unsigned_integer(const char* name, unsigned long long v) {
   line(name, std::to_string(v));
@@ -140,7 +135,8 @@ void TextWriter::boolean(const char* name, bool v) { line(name, v ? "true" : "fa
 void TextWriter::text(const char* name, const std::string& v) { line(name, quoted(v)); }
 void TextWriter::reals(const char* name, const double* v, std::size_t n) {
   std::string s = "[";
-  for (std::size_t i = 0; i < n && i < max_values_; ++i) s += (i == 0 ? "" : ", ") + number(v[i]);
+  for (std::size_t i = 0; i < n && i < max_values_; ++i)
+    s += (i == 0 ? "" : ", ") + json_number(v[i]);
   if (n > max_values_) s += ", ... (" + std::to_string(n) + " values)";
   line(name, s + "]");
 }

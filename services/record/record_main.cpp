@@ -10,11 +10,13 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <string>
 #include <vector>
 
+#include "command_line.hpp"
 #include "dds/endpoints.hpp"
 #include "recording.hpp"
 #include "rt/clock.hpp"
@@ -130,6 +132,8 @@ class RecordService final : public service::Service {
     }
     topics_ = parse_topics(names, names_file, names_key);
     if (out_.empty()) {
+      if (const std::string other = root.first_unread_key(); !other.empty())
+        root.fail(other, "unknown key (and the recording's file, --out, is missing)");
       throw config::ConfigError(cli, "--out", "the recording's file is required");
     }
     const std::filesystem::path dir = std::filesystem::absolute(out_).parent_path();
@@ -137,15 +141,9 @@ class RecordService final : public service::Service {
       throw config::ConfigError(out_file, out_key,
                                 "'" + out_ + "': directory " + dir.string() + " is not writable");
     }
-    if (auto it = options.find("duration"); it != options.end()) {
-      char* end = nullptr;
-      duration_s_ = std::strtod(it->second.c_str(), &end);
-      if (end == it->second.c_str() || *end != '\0' || !std::isfinite(duration_s_) ||
-          duration_s_ < 0) {
-        throw config::ConfigError(cli, "--duration",
-                                  "'" + it->second + "' is not a number of seconds >= 0");
-      }
-    }
+    duration_s_ = monitor::number_option(options, "duration", duration_s_, 0.0,
+                                         std::numeric_limits<double>::max(), false,
+                                         "a number of seconds >= 0");
   }
 
   void configure(service::Context& ctx) override {

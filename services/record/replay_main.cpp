@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "command_line.hpp"
 #include "dds/endpoints.hpp"
 #include "recording.hpp"
 #include "rt/clock.hpp"
@@ -70,9 +71,15 @@ class ReplayService final : public service::Service {
       in_file = file;
       in_key = "--in";
     }
-    if (in_.empty()) throw config::ConfigError(file, "--in", "the recording to replay is required");
-    rate_ = number(options, "rate", rate_, 1000.0);
-    delay_s_ = number(options, "delay", delay_s_, 600.0);
+    if (in_.empty()) {
+      if (const std::string other = root.first_unread_key(); !other.empty())
+        root.fail(other, "unknown key (and the recording, --in, is missing)");
+      throw config::ConfigError(file, "--in", "the recording to replay is required");
+    }
+    rate_ =
+        monitor::number_option(options, "rate", rate_, 0.0, 1000.0, false, "a number in [0, 1000]");
+    delay_s_ = monitor::number_option(options, "delay", delay_s_, 0.0, 600.0, false,
+                                      "a number in [0, 600]");
     try {
       reader_ = std::make_unique<RecordingReader>(RecordingReader::open(in_));
     } catch (const std::runtime_error& e) {
@@ -157,20 +164,6 @@ class ReplayService final : public service::Service {
   void shutdown() noexcept override { publishers_.clear(); }
 
  private:
-  static double number(const std::map<std::string, std::string>& options, const char* key,
-                       double fallback, double hi) {
-    const auto it = options.find(key);
-    if (it == options.end()) return fallback;
-    char* end = nullptr;
-    const double v = std::strtod(it->second.c_str(), &end);
-    if (end == it->second.c_str() || *end != '\0' || !std::isfinite(v) || v < 0 || v > hi) {
-      throw config::ConfigError("<command line>", std::string("--") + key,
-                                "'" + it->second + "' is not a number in [0, " +
-                                    std::to_string(static_cast<int>(hi)) + "]");
-    }
-    return v;
-  }
-
   void finish() {
     std::string counts;
     std::uint64_t total = 0;

@@ -271,6 +271,8 @@ std::vector<Row> table() {
        "[SensorFrame, Telemetry]", "", "record.topics"},
       {"exo_record", rec, kRecordBase, "unwritable directory", K::kEdit,
        "out: /tmp/exo_config_table.exorec", "out: /nonexistent_dir/run.exorec", "", "record.out"},
+      {"exo_record", rec, kRecordBase, "misspelt section, so no --out", K::kEdit, "record: {",
+       "recrd: {", "", "recrd"},
       {"exo_record", rec, kRecordBase, "not YAML", K::kNotYaml},
       {"exo_record", rec, kRecordBase, "nonexistent --config", K::kNonexistent},
 
@@ -281,6 +283,8 @@ std::vector<Row> table() {
        "replay.rate"},
       {"exo_replay", rep, kReplayBase, "missing recording", K::kEdit,
        "exo_config_table_replay.exorec", "exo_config_table_no_such.exorec", "", "replay.in"},
+      {"exo_replay", rep, kReplayBase, "misspelt section, so no --in", K::kEdit, "replay: {",
+       "rplay: {", "", "rplay"},
       {"exo_replay", rep, kReplayBase, "not YAML", K::kNotYaml},
       {"exo_replay", rep, kReplayBase, "nonexistent --config", K::kNonexistent},
 
@@ -302,6 +306,8 @@ std::vector<Row> table() {
        "sigma: -1.0", "experiments/knee_swing_learner.yaml", "learner.learning.sigma"},
       {"exo_experiment", expt, e, "misspelt required section", K::kEdit,
        "experiment:", "experimen:", "", "experimen"},
+      {"exo_experiment", expt, e, "unrelated key for the section", K::kEdit,
+       "experiment:", "bogus:", "", "bogus"},
       {"exo_experiment", expt, e, "not YAML", K::kNotYaml},
       {"exo_experiment", expt, e, "nonexistent --config", K::kNonexistent},
 

@@ -37,6 +37,7 @@
 #include "exo_types/sensor_framePubSubTypes.h"
 #include "exo_types/service_statusPubSubTypes.h"
 #include "ground_truth_csv.hpp"
+#include "json_fields.hpp"
 #include "loop_rig.hpp"
 #include "process.hpp"
 #include "rt/clock.hpp"
@@ -46,6 +47,7 @@ namespace {
 
 using test::counter_of;
 using test::drain;
+using test::json_number;
 using test::Observer;
 using test::Process;
 using test::read_file;
@@ -261,12 +263,6 @@ TEST(LoopProcesses, FiveProcessesRun30sWithMatchingSeqThenHoldAndSafeStateOnKill
   // times itself: at most 3). Here the count also holds where the kill landed in the chain and
   // the scheduler's delay, so it is printed and bounded loosely (10 SYNCs = 10 ms).
   EXPECT_LE(safe_sync - kill_sync, 10.0);
-}
-
-double json_number(const std::string& line, const std::string& key) {
-  const std::size_t at = line.find("\"" + key + "\":");
-  if (at == std::string::npos) return std::nan("");
-  return std::stod(line.substr(at + key.size() + 3));
 }
 
 // Deadline misses of the real-time services, from the newest ServiceStatus of each.

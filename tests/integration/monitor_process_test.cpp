@@ -15,62 +15,26 @@
 #include <string>
 #include <vector>
 
+#include "json_fields.hpp"
 #include "loop_rig.hpp"
 
 namespace exo {
 namespace {
 
-using test::Observer;
+using test::json_number;
+using test::lines_of;
 using test::Process;
 using test::Rig;
 using test::run_command;
-using test::Seen;
 using namespace std::chrono_literals;
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) {
-    if (!l.empty()) out.push_back(l);
-  }
-  return out;
-}
-
-// The number after "key": in a JSON line (NAN when absent or null).
-double json_number(const std::string& line, const std::string& key, std::size_t from = 0) {
-  const std::size_t at = line.find("\"" + key + "\":", from);
-  if (at == std::string::npos) return NAN;
-  const char* p = line.c_str() + at + key.size() + 3;
-  char* end = nullptr;
-  const double v = std::strtod(p, &end);
-  return end == p ? NAN : v;
-}
 
 class MonitorOfTheLoop : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     rig_ = new Rig("monitor");
-    for (const auto& [bin, name] :
-         std::vector<std::pair<const char*, const char*>>{{EXO_SIM_BIN, "sim"},
-                                                          {EXO_CAN_IO_BIN, "can_io"},
-                                                          {EXO_GAIT_PHASE_BIN, "gait_phase"},
-                                                          {EXO_TRAJECTORY_BIN, "trajectory"},
-                                                          {EXO_IMPEDANCE_BIN, "impedance"}}) {
-      processes_->push_back(rig_->start(bin, name));
-    }
-    // Up when exo_can_io is operational and exo_impedance commands: seen by an observer of
-    // the test's own, not by the tool under test.
-    Observer obs(rig_->domain);
-    Seen s;
-    const auto until = std::chrono::steady_clock::now() + 60s;
-    while (std::chrono::steady_clock::now() < until) {
-      test::run_for(obs, s, 200ms);
-      if (s.status.count("exo_can_io") != 0 &&
-          s.status.at("exo_can_io").state() == exo::STATE_ACTIVE && s.commands.size() > 500) {
-        up_ = true;
-        break;
-      }
-    }
+    *processes_ = test::start_loop(*rig_, {EXO_SIM_BIN, EXO_CAN_IO_BIN, EXO_GAIT_PHASE_BIN,
+                                           EXO_TRAJECTORY_BIN, EXO_IMPEDANCE_BIN});
+    up_ = test::wait_loop_up(rig_->domain, 60s);
     std::ofstream(config()) << "dds: {transport: shm, domain_id: " << rig_->domain << "}\n";
   }
   static void TearDownTestSuite() {

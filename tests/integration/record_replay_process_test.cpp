@@ -18,17 +18,17 @@
 #include <thread>
 #include <vector>
 
+#include "json_fields.hpp"
 #include "loop_rig.hpp"
 #include "recording.hpp"
 
 namespace exo {
 namespace {
 
-using test::Observer;
+using test::json_number;
 using test::Process;
 using test::Rig;
 using test::run_command;
-using test::Seen;
 using namespace std::chrono_literals;
 
 // Every payload of a recording, per topic name, in file order; and the arrival span.
@@ -50,34 +50,15 @@ Contents read_recording(const std::string& path) {
   return c;
 }
 
-double json_number(const std::string& text, const std::string& key) {
-  const std::size_t at = text.find("\"" + key + "\":");
-  if (at == std::string::npos) return NAN;
-  return std::strtod(text.c_str() + at + key.size() + 3, nullptr);
-}
-
 const char* const kReplayed =
     "SensorFrame,GaitPhase,IntentEstimate,DesiredTrajectory,JointCommand,Policy,CycleRecord";
 
 TEST(RecordReplay, ARecordingOfTheLoopReplayedElsewhereGivesBackItsSamples) {
   Rig rig("record");
-  std::vector<Process> loop;
-  for (const auto& [bin, name] :
-       std::vector<std::pair<const char*, const char*>>{{EXO_SIM_BIN, "sim"},
-                                                        {EXO_CAN_IO_BIN, "can_io"},
-                                                        {EXO_GAIT_PHASE_BIN, "gait_phase"},
-                                                        {EXO_TRAJECTORY_BIN, "trajectory"},
-                                                        {EXO_IMPEDANCE_BIN, "impedance"}}) {
-    loop.push_back(rig.start(bin, name));
-  }
-  {
-    Observer obs(rig.domain);
-    Seen s;
-    const auto until = std::chrono::steady_clock::now() + 60s;
-    while (s.commands.size() < 500 && std::chrono::steady_clock::now() < until)
-      test::run_for(obs, s, 200ms);
-    ASSERT_GE(s.commands.size(), 500u) << "the loop never came up";
-  }
+  std::vector<Process> loop = test::start_loop(
+      rig,
+      {EXO_SIM_BIN, EXO_CAN_IO_BIN, EXO_GAIT_PHASE_BIN, EXO_TRAJECTORY_BIN, EXO_IMPEDANCE_BIN});
+  ASSERT_TRUE(test::wait_loop_up(rig.domain, 60s)) << "the loop never came up";
   const std::string a_cfg = rig.dir + "/config/record_a.yaml";
   std::ofstream(a_cfg) << "dds: {transport: shm, domain_id: " << rig.domain << "}\n";
   const std::string first = rig.dir + "/loop.exorec";

@@ -272,6 +272,43 @@ inline std::vector<RtAuditLine> rt_audit_lines(const std::string& file) {
   return out;
 }
 
+// The five executables of the loop (the test target's EXO_*_BIN, which this header does not
+// see: not every target that includes it defines them).
+struct LoopBins {
+  const char* sim;
+  const char* can_io;
+  const char* gait_phase;
+  const char* trajectory;
+  const char* impedance;
+};
+
+// The loop's five processes on `rig`, the simulator first (its buses exist for exo_can_io).
+inline std::vector<Process> start_loop(Rig& rig, const LoopBins& bins) {
+  std::vector<Process> loop;
+  loop.push_back(rig.start(bins.sim, "sim"));
+  loop.push_back(rig.start(bins.can_io, "can_io"));
+  loop.push_back(rig.start(bins.gait_phase, "gait_phase"));
+  loop.push_back(rig.start(bins.trajectory, "trajectory"));
+  loop.push_back(rig.start(bins.impedance, "impedance"));
+  return loop;
+}
+
+// True once an observer of the caller's own (not the tool under test) has seen exo_can_io
+// operational and 500 JointCommands, within `timeout`.
+inline bool wait_loop_up(int domain, std::chrono::nanoseconds timeout) {
+  Observer obs(domain);
+  Seen s;
+  const std::int64_t until = rt::now_ns() + timeout.count();
+  while (rt::now_ns() < until) {
+    run_for(obs, s, std::chrono::milliseconds(200));
+    if (s.status.count("exo_can_io") != 0 &&
+        s.status.at("exo_can_io").state() == exo::STATE_ACTIVE && s.commands.size() > 500) {
+      return true;
+    }
+  }
+  return false;
+}
+
 inline std::optional<std::uint64_t> counter_of(const exo::ServiceStatus& s,
                                                const std::string& name) {
   for (const exo::NamedCounter& c : s.counters()) {

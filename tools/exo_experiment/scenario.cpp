@@ -41,6 +41,12 @@ void Scenario::apply_mass_error(control::LegParams& model, double error) {
 Scenario Scenario::from_config(const config::Node& root) {
   Scenario s;
   s.file = root.file();
+  // A scenario file is `experiment:` (and the common sections, read by now): any other key is
+  // most likely it misspelt, and the error names that key rather than the missing section.
+  if (!root.has("experiment")) {
+    if (const std::string other = root.first_unread_key(); !other.empty())
+      root.fail(other, "unknown key (and 'experiment' is required and missing)");
+  }
   const config::Node e = root.child("experiment");
   s.name = e.get_or<std::string>("name", s.name);
   const std::string profile = config::resolve_path(e, e.get<std::string>("profile"));
