@@ -182,9 +182,15 @@ TEST_F(MonitorOfTheLoop, StatusTabulatesEveryServiceWithItsLoopRate) {
   const std::size_t row = last.rfind("{\"age_s\":", at);
   const double rate = json_number(last, "rate_hz", row);
   std::printf("exo_can_io loop rate from its status: %.1f Hz\n", rate);
-  // Its loop skips the cycles of a stall (this VM: ~920 of 1000 in a bad second).
-  EXPECT_GT(rate, 800.0) << last.substr(row, 300);
+  // Its loop skips the cycles of a stall (this VM: ~920 of 1000 in a bad second, 739 in a
+  // very bad one), so the rate is checked against the loop's own mean period in the same
+  // status (its cycle timing, not the monitor's count): within 15 %, and in [100, 1100] Hz.
+  const double period_us = json_number(last, "period_mean_us", row);
+  std::printf("exo_can_io mean period from its status: %.1f us (%.1f Hz)\n", period_us,
+              1e6 / period_us);
+  EXPECT_GT(rate, 100.0) << last.substr(row, 300);
   EXPECT_LT(rate, 1100.0) << last.substr(row, 300);
+  EXPECT_NEAR(rate, 1e6 / period_us, 0.15 * rate) << last.substr(row, 300);
 
   const test::RunResult table = monitor({"status", "--duration", "2.5"}, 30s);
   ASSERT_EQ(table.exit_code, 0) << table.output;
