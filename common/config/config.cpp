@@ -16,6 +16,16 @@ ConfigError::ConfigError(std::string file, std::string key_path, std::string pro
       problem_(std::move(problem)) {}
 
 namespace detail {
+const std::string& Tracker::file_of(const std::string& path) const {
+  // The value's own path or one of its parents (a whole section from the site file).
+  for (std::string p = path;;) {
+    if (from_site.count(p) != 0) return site_file;
+    const auto cut = p.find_last_of(".[");
+    if (cut == std::string::npos || cut == 0) return file;
+    p.resize(cut);
+  }
+}
+
 std::string join(std::string_view parent, std::string_view key) {
   if (parent.empty()) return std::string(key);
   if (!key.empty() && key.front() == '[') return std::string(parent) + std::string(key);
@@ -33,7 +43,8 @@ bool Node::has(std::string_view key) const {
 }
 
 void Node::fail(std::string_view key, const std::string& problem) const {
-  throw ConfigError(tracker_->file, detail::join(path_, key), problem);
+  const std::string path = detail::join(path_, key);
+  throw ConfigError(tracker_->file_of(path), path, problem);
 }
 
 void Node::mark(std::string_view key) const { tracker_->consumed.insert(detail::join(path_, key)); }
@@ -70,7 +81,8 @@ std::string Node::first_unread_key() const {
 YAML::Node Node::require(std::string_view key) const {
   // Keys like "name[3]" address list items already resolved by the caller.
   if (!node_.IsMap()) {
-    throw ConfigError(tracker_->file, path_.empty() ? "<document>" : path_, "expected a map");
+    throw ConfigError(tracker_->file_of(path_), path_.empty() ? "<document>" : path_,
+                      "expected a map");
   }
   const YAML::Node value = node_[std::string(key)];
   if (!value.IsDefined() || value.IsNull()) {
@@ -124,7 +136,7 @@ std::vector<Node> Node::children(std::string_view key, std::size_t min_len,
   for (std::size_t i = 0; i < seq.size(); ++i) {
     const std::string item = detail::join(path_, key) + "[" + std::to_string(i) + "]";
     if (!seq[i].IsMap()) {
-      throw ConfigError(tracker_->file, item, "expected a map of keys");
+      throw ConfigError(tracker_->file_of(item), item, "expected a map of keys");
     }
     tracker_->consumed.insert(item);
     out.emplace_back(seq[i], item, tracker_);
@@ -171,7 +183,9 @@ Document Document::from_string(const std::string& text, const std::string& name)
   });
 }
 
-Document Document::load_file(const std::string& path) {
+namespace {
+
+std::string read_text(const std::string& path) {
   std::ifstream in(path);
   if (!in) {
     throw ConfigError(path, "<file>", std::string("cannot read file: ") + std::strerror(errno));
@@ -179,7 +193,72 @@ Document Document::load_file(const std::string& path) {
   std::stringstream buffer;
   buffer << in.rdbuf();
   if (in.bad()) throw ConfigError(path, "<file>", "cannot read file");
-  return from_string(buffer.str(), path);
+  return buffer.str();
+}
+
+std::string yaml_text(const YAML::Node& n) {
+  YAML::Emitter out;
+  out << YAML::Flow << n;
+  return out.c_str();
+}
+
+// Takes the site file's `site` map into `own` (the service file's map at `path`): keys `own`
+// lacks are copied and recorded as the site's; maps present in both are merged key by key;
+// any other value present in both must be the same.
+const std::string kCommandLine = "<command line>";
+
+void merge_site(YAML::Node own, const YAML::Node& site, const std::string& path,
+                detail::Tracker& tracker) {
+  for (const auto& kv : site) {
+    const std::string key = kv.first.as<std::string>("");
+    const std::string full = detail::join(path, key);
+    YAML::Node mine = own[key];
+    if (!mine.IsDefined() || mine.IsNull()) {
+      own[key] = YAML::Clone(kv.second);
+      tracker.from_site.insert(full);
+    } else if (mine.IsMap() && kv.second.IsMap()) {
+      merge_site(mine, kv.second, full, tracker);
+    } else if (yaml_text(mine) != yaml_text(kv.second)) {
+      throw ConfigError(tracker.file, full,
+                        "is " + yaml_text(mine) + " here and " + yaml_text(kv.second) +
+                            " in the site file " + tracker.site_file +
+                            ": a shared value is set in one place (remove it here)");
+    }
+  }
+}
+
+}  // namespace
+
+Document Document::load_file(const std::string& path) {
+  Document doc = from_string(read_text(path), path);
+  if (!doc.root_["site"].IsDefined()) return doc;
+  const Node root = doc.root();
+  const std::string site_path = resolve_path(root, root.get<std::string>("site"));
+  if (site_path.empty()) root.fail("site", "names no file");
+  doc.add_site(site_path, "site");
+  return doc;
+}
+
+void Document::add_site(const std::string& site_path, const std::string& named_by) {
+  // Named by an option (--site) the command line is at fault, not the file.
+  const std::string& by = named_by.rfind("--", 0) == 0 ? kCommandLine : tracker_->file;
+  if (!tracker_->site_file.empty()) {
+    throw ConfigError(by, named_by,
+                      "a second site file ('" + site_path + "' after '" + tracker_->site_file +
+                          "'): one site file per service");
+  }
+  std::string text;
+  try {
+    text = read_text(site_path);
+  } catch (const ConfigError& e) {
+    throw ConfigError(by, named_by, "'" + site_path + "': " + e.problem());
+  }
+  const Document site = from_string(text, site_path);
+  if (site.root_["site"].IsDefined()) {
+    throw ConfigError(site_path, "site", "a site file does not name another site file");
+  }
+  tracker_->site_file = site_path;
+  merge_site(root_, site.root_, "", *tracker_);
 }
 
 Document Document::empty(const std::string& name) { return from_string("", name); }
@@ -193,7 +272,7 @@ void Document::check_unread(const YAML::Node& node, const std::string& path) con
       const std::string key = kv.first.as<std::string>();
       const std::string full = detail::join(path, key);
       if (tracker_->consumed.count(full) == 0 && tracker_->opaque.count(full) == 0) {
-        throw ConfigError(tracker_->file, full, "unknown key");
+        throw ConfigError(tracker_->file_of(full), full, "unknown key");
       }
       check_unread(kv.second, full);
     }

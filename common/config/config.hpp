@@ -46,6 +46,12 @@ struct Tracker {
   std::string file;
   std::set<std::string> consumed;  // full key paths that were read
   std::set<std::string> opaque;    // paths read whole (their children are not checked)
+  // Key paths whose value came from the site file (`site:`), and that file: an error about
+  // such a key names the file the value is written in.
+  std::set<std::string> from_site;
+  std::string site_file;
+  /// The file that holds the value at `path`.
+  const std::string& file_of(const std::string& path) const;
 };
 std::string join(std::string_view parent, std::string_view key);
 }  // namespace detail
@@ -142,11 +148,21 @@ class Node {
 class Document {
  public:
   /// Reads and parses a file. Throws ConfigError if unreadable or not valid YAML.
+  ///
+  /// A top-level `site: FILE` (relative to this file) takes in the site file's keys, which
+  /// every service of a host shares (dds.domain_id, dds.transport, log, rt, status ...): a key
+  /// this file does not set takes the site file's value; one set in both must have the same
+  /// value, or the load fails naming the key and both files (a shared value lives in one
+  /// place). An error about a value from the site file names the site file.
   static Document load_file(const std::string& path);
   /// Parses text (tests; `name` stands in for the file name in errors).
   static Document from_string(const std::string& text, const std::string& name = "<string>");
   /// An empty document (no file given): every key takes its default.
   static Document empty(const std::string& name = "<defaults>");
+
+  /// Takes in a site file as `site:` does (the runner's --site FILE, named `named_by` in
+  /// errors). One site file per document: a second one is an error.
+  void add_site(const std::string& site_path, const std::string& named_by);
 
   Node root() const;
   const std::string& file() const { return tracker_->file; }

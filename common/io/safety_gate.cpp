@@ -63,7 +63,8 @@ SafetyConfig SafetyConfig::from_config(const config::Node& n, const JointVector&
   c.command_timeout_cycles = n.get_or_in("command_timeout_cycles", c.command_timeout_cycles, 1, 10);
   c.rearm = n.get_enum_or("rearm", c.rearm,
                           {{"after_good_commands", RearmPolicy::kAfterGoodCommands},
-                           {"explicit", RearmPolicy::kExplicit}});
+                           {"explicit", RearmPolicy::kExplicit},
+                           {"explicit_at_start", RearmPolicy::kExplicitAtStart}});
   c.rearm_good_commands = n.get_or_in("rearm_good_commands", c.rearm_good_commands, 1, 10000);
   return c;
 }
@@ -135,9 +136,12 @@ JointVector SafetyGate::apply(std::uint64_t cycle, const GateCommand* newest, co
   }
   if (safe_) {
     ++good_streak_;
-    const bool rearm = config_.rearm == RearmPolicy::kAfterGoodCommands
-                           ? good_streak_ >= config_.rearm_good_commands
-                           : rearm_requested_;
+    // Still kStartup until the first arming (enter_safe keeps the first reason).
+    const bool operator_needed =
+        config_.rearm == RearmPolicy::kExplicit ||
+        (config_.rearm == RearmPolicy::kExplicitAtStart && reason_ == SafeReason::kStartup);
+    const bool rearm =
+        operator_needed ? rearm_requested_ : good_streak_ >= config_.rearm_good_commands;
     if (!rearm) return safe_torque(q, qd);
     safe_ = false;
     reason_ = SafeReason::kNone;

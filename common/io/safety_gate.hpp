@@ -13,7 +13,8 @@
 ///  - Safe state: zero torque, or pure damping -D qd (config); the damping is itself clamped
 ///    and limited the same way, so the safe state never exceeds the limits either.
 ///  - Re-arm: after `rearm_good_commands` consecutive fresh valid commands (policy
-///    kAfterGoodCommands) or only after request_rearm() (policy kExplicit).
+///    kAfterGoodCommands) or only after request_rearm() (policy kExplicit; kExplicitAtStart
+///    for the first arming only).
 /// Real-time safe: apply() is noexcept, allocates nothing and takes no lock.
 
 #include <cstdint>
@@ -24,7 +25,10 @@
 namespace exo::io {
 
 enum class SafeStateKind : std::uint8_t { kZeroTorque, kDamping };
-enum class RearmPolicy : std::uint8_t { kAfterGoodCommands, kExplicit };
+/// kExplicitAtStart: the first arming after the process started needs the operator's request
+/// (a restarted exo_can_io, by systemd or anyone, gives no torque until someone says so); later
+/// safe entries re-arm after the good commands as kAfterGoodCommands.
+enum class RearmPolicy : std::uint8_t { kAfterGoodCommands, kExplicit, kExplicitAtStart };
 
 struct SafetyConfig {
   JointVector torque_limit_nm = JointVector::Constant(40.0);  ///< |tau| <= this [N m]
@@ -38,8 +42,8 @@ struct SafetyConfig {
 
   /// Keys: torque_limit_nm [4], q_min_rad [4], q_max_rad [4], safe_state (zero_torque |
   /// damping), damping_nm_s_per_rad [4], command_timeout_cycles, rearm (after_good_commands |
-  /// explicit), rearm_good_commands. `hard_torque_limit_nm` is the drives' own limit: a
-  /// configured torque limit above it is refused. Throws ConfigError.
+  /// explicit | explicit_at_start), rearm_good_commands. `hard_torque_limit_nm` is the drives' own
+  /// limit: a configured torque limit above it is refused. Throws ConfigError.
   static SafetyConfig from_config(const config::Node& node,
                                   const JointVector& hard_torque_limit_nm);
 };

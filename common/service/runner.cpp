@@ -17,6 +17,7 @@
 #include "rt/periodic_loop.hpp"
 #include "rt/rt_audit.hpp"
 #include "service/status_publisher.hpp"
+#include "service/systemd_notify.hpp"
 
 #ifndef EXO_VERSION
 #define EXO_VERSION "0"
@@ -47,6 +48,9 @@ std::string help_text(const ServiceInfo& info) {
     << "  --help               print this text and exit 0\n"
     << "  --version            print the version and exit 0\n"
     << "  --config FILE        YAML configuration (without it every key takes its default)\n"
+    << "  --site FILE          the site file the host's services share (dds, log, rt, status\n"
+    << "                       ...): fills in what --config leaves out; a key set in both\n"
+    << "                       must agree (exit 2). As `site: FILE` in the config file\n"
     << "  --log-level LEVEL    trace, debug, info, warn, error, critical or off; overrides "
        "log.level\n";
   for (const ExtraOption& opt : info.options) {
@@ -83,6 +87,7 @@ namespace {
 
 struct Args {
   std::string config_file;
+  std::string site_file;  // --site
   std::optional<std::string> log_level;
   std::map<std::string, std::string> options;
   bool help = false;
@@ -117,6 +122,10 @@ std::string parse_args(int argc, char** argv, const ServiceInfo& info, Args& out
       auto v = need_value(a);
       if (!v) return "--config needs a file";
       out.config_file = *v;
+    } else if (a == "--site") {
+      auto v = need_value(a);
+      if (!v) return "--site needs a file";
+      out.site_file = *v;
     } else if (a == "--log-level") {
       auto v = need_value(a);
       if (!v) return "--log-level needs a level";
@@ -223,9 +232,9 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
 
   CommonConfig common;
   try {
-    const config::Document doc = args.config_file.empty()
-                                     ? config::Document::empty()
-                                     : config::Document::load_file(args.config_file);
+    config::Document doc = args.config_file.empty() ? config::Document::empty()
+                                                    : config::Document::load_file(args.config_file);
+    if (!args.site_file.empty()) doc.add_site(args.site_file, "--site");
     common = CommonConfig::from_config(doc.root(), info.name);
     service.load_config(doc.root(), args.options);
     doc.finish();
@@ -350,6 +359,10 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
   logger->info("event=active loop={} period_us={} fifo={} dds_threads_fifo={} locked={}",
                spec.kind == LoopSpec::Kind::kPeriodic ? "periodic" : "event", spec.period_ns / 1000,
                rt_report.fifo_applied, dds_threads_fifo, rt_report.memory_locked);
+  // A Type=notify unit (deploy/systemd/) counts the service started from here.
+  if (std::string why; !notify_systemd("READY=1\nSTATUS=active", &why)) {
+    logger->warn("event=systemd_notify_failed reason=\"{}\"", why);
+  }
 
   rt::LoopStats stats(spec.kind == LoopSpec::Kind::kPeriodic ? spec.period_ns : 0, spec.budget_ns);
   std::int64_t last_publish = rt::now_ns();
@@ -393,6 +406,7 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
   const int sig = signals.signal_received();
   logger->info("event=stopping signal={} exit_code={} cycles={}",
                sig == 0 ? "none" : strsignal(sig), exit_code, stats.summary().cycles);
+  (void)notify_systemd("STOPPING=1");
   try {
     status->publish();
   } catch (const std::exception&) {

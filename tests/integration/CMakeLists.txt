@@ -275,3 +275,16 @@ if(TARGET exo_record AND TARGET exo_replay AND TARGET exo_impedance AND TARGET e
   add_dependencies(test_record_replay_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
     exo_impedance exo_record exo_replay)
 endif()
+
+# The two-host deployment as deploy/systemd/install.sh installs it: systemd-analyze verify of
+# the units, then every service from its unit (ExecStart, EnvironmentFile, READY=1 order) in
+# two network namespaces; the re-arm at start of exo_can_io. Needs root (skips otherwise).
+if(TARGET exo_learner AND TARGET exo_impedance AND TARGET exo_trajectory
+   AND TARGET exo_gait_phase AND TARGET exo_sim AND TARGET exo_can_io)
+  exo_gtest(test_deploy_two_host SOURCES deploy_two_host_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 700)
+  target_compile_definitions(test_deploy_two_host PRIVATE
+    EXO_BIN_DIR="$<TARGET_FILE_DIR:exo_can_io>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_deploy_two_host exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance exo_learner)
+endif()

@@ -2,12 +2,16 @@
 // configuration files (exit code 2, one line naming the key), clean exit on SIGINT and SIGTERM.
 
 #include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "process.hpp"
 
@@ -99,6 +103,68 @@ TEST(ServiceSkeleton, MissingRequiredKeyIsNamed) {
   EXPECT_NE(r.output.find("rt.cpu_affinity[0]: CPU 999 does not exist"), std::string::npos)
       << r.output;
   std::remove(path.c_str());
+}
+
+// --site FILE (and `site:` in the file): the site's values fill in what the service's file
+// leaves out; a value set differently in both, or a missing site file, is exit 2 with one line.
+TEST(ServiceSkeleton, SiteFileFillsInAndAConflictExitsTwoNamingTheKey) {
+  const int domain = exo::test::unique_domain_id();
+  const std::string site =
+      write_file("site.yaml", "dds: {domain_id: " + std::to_string(domain) + "}\n");
+  const std::string own = write_file("own.yaml", "log: {level: info}\ndds: {transport: shm}\n");
+  const auto r =
+      run_command({PROBE_SERVICE, "--config", own, "--site", site, "--exit-after-s", "0.5"}, 20s);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("domain=" + std::to_string(domain) + " "), std::string::npos)
+      << "the site's domain id was not used:\n"
+      << r.output;
+
+  const std::string conflict = write_file("conflict.yaml", "dds: {domain_id: 231}\n");
+  const auto c = run_command({PROBE_SERVICE, "--config", conflict, "--site", site}, 20s);
+  EXPECT_EQ(c.exit_code, 2) << c.output;
+  EXPECT_EQ(c.output.rfind("config error: " + conflict + ": dds.domain_id: is 231 here and ", 0),
+            0u)
+      << c.output;
+  EXPECT_NE(c.output.find(site), std::string::npos) << c.output;
+  EXPECT_EQ(c.output.find('\n'), c.output.size() - 1) << "more than one line: " << c.output;
+
+  const auto m =
+      run_command({PROBE_SERVICE, "--config", own, "--site", "/nonexistent/site.yaml"}, 20s);
+  EXPECT_EQ(m.exit_code, 2) << m.output;
+  EXPECT_EQ(m.output.rfind("config error: <command line>: --site: '/nonexistent/site.yaml': ", 0),
+            0u)
+      << m.output;
+  for (const std::string& f : {site, own, conflict}) std::remove(f.c_str());
+}
+
+// Under a Type=notify systemd unit: READY=1 once the loop runs, STOPPING=1 at the end, sent
+// to $NOTIFY_SOCKET (here a datagram socket of the test's own).
+TEST(ServiceSkeleton, TellsSystemdWhenActiveAndWhenStopping) {
+  const std::string path = "/tmp/exo_skeleton_notify_" + std::to_string(getpid());
+  std::remove(path.c_str());
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
+  ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
+  const auto r = run_command({"/usr/bin/env", "NOTIFY_SOCKET=" + path, PROBE_SERVICE,
+                              "--exit-after-s", "0.5", "--log-level", "warn"},
+                             20s);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  std::vector<std::string> messages;
+  char buf[256];
+  for (;;) {
+    const ssize_t n = ::recv(fd, buf, sizeof buf, MSG_DONTWAIT);
+    if (n <= 0) break;
+    messages.emplace_back(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  std::remove(path.c_str());
+  ASSERT_EQ(messages.size(), 2u) << r.output;
+  EXPECT_EQ(messages[0], "READY=1\nSTATUS=active");
+  EXPECT_EQ(messages[1], "STOPPING=1");
+  EXPECT_EQ(r.output.find("systemd_notify_failed"), std::string::npos) << r.output;
 }
 
 void expect_clean_exit_on(int sig) {

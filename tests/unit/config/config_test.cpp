@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
 namespace exo::config {
 namespace {
 
@@ -128,6 +134,90 @@ TEST(Config, UnknownKeyInsideListItemIsNamed) {
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.key_path(), "drives[1].speed");
   }
+}
+
+// A service file and its site file in a directory of the test's own.
+class SiteFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("exo_config_site_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string write(const std::string& name, const std::string& text) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << text;
+    return path;
+  }
+  // Loads `service` (which names site.yaml) as Sample and expects a ConfigError; returns it.
+  ConfigError load_error(const std::string& service_text, const std::string& site_text) {
+    write("site.yaml", site_text);
+    const std::string file = write("service.yaml", service_text);
+    try {
+      Document doc = Document::load_file(file);
+      (void)Sample::from_config(doc.root());
+      doc.finish();
+    } catch (const ConfigError& e) {
+      return e;
+    }
+    ADD_FAILURE() << "no error for:\n" << service_text << "--- site:\n" << site_text;
+    return ConfigError("", "", "");
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(SiteFile, FillsInWhatTheServiceFileLeavesOutAndMergesSections) {
+  write("site.yaml", "rate_hz: 1000\ninner: {gain: 2.5}\n");
+  Document doc =
+      Document::load_file(write("service.yaml", "site: site.yaml\nname: x\ninner: {}\n"));
+  const Sample s = Sample::from_config(doc.root());
+  doc.finish();
+  EXPECT_EQ(s.rate_hz, 1000);
+  EXPECT_EQ(s.name, "x");
+  EXPECT_DOUBLE_EQ(s.inner.gain, 2.5);
+  // The same value in both files is allowed (a site file written after the services').
+  write("site.yaml", "rate_hz: 1000\n");
+  Document same =
+      Document::load_file(write("service.yaml", "site: site.yaml\nname: x\nrate_hz: 1000\n"));
+  EXPECT_EQ(Sample::from_config(same.root()).rate_hz, 1000);
+}
+
+TEST_F(SiteFile, AValueSetInBothFilesDifferentlyIsRefusedNamingTheKeyAndBothFiles) {
+  const ConfigError e = load_error("site: site.yaml\nname: x\ninner: {gain: 1.0}\n",
+                                   "rate_hz: 1000\ninner: {gain: 2.5}\n");
+  EXPECT_EQ(e.key_path(), "inner.gain");
+  EXPECT_NE(e.file().find("service.yaml"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("site.yaml"), std::string::npos) << e.what();
+}
+
+TEST_F(SiteFile, ErrorsAboutTheSiteFilesValuesNameTheSiteFile) {
+  const ConfigError range = load_error("site: site.yaml\nname: x\n", "rate_hz: 0\n");
+  EXPECT_EQ(range.key_path(), "rate_hz");
+  EXPECT_NE(range.file().find("site.yaml"), std::string::npos) << range.what();
+  const ConfigError nested =
+      load_error("site: site.yaml\nname: x\nrate_hz: 10\n", "inner: {gain: -1}\n");
+  EXPECT_EQ(nested.key_path(), "inner.gain");
+  EXPECT_NE(nested.file().find("site.yaml"), std::string::npos) << nested.what();
+  const ConfigError unknown =
+      load_error("site: site.yaml\nname: x\nrate_hz: 10\n", "inner: {gian: 1}\n");
+  EXPECT_EQ(unknown.key_path(), "inner.gian");
+  EXPECT_NE(unknown.file().find("site.yaml"), std::string::npos) << unknown.what();
+}
+
+TEST_F(SiteFile, AMissingOrNestedSiteFileIsAnErrorOnTheSiteKey) {
+  const std::string file = write("service.yaml", "site: no_such_site.yaml\nname: x\n");
+  try {
+    (void)Document::load_file(file);
+    FAIL() << "a missing site file was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key_path(), "site");
+    EXPECT_NE(std::string(e.what()).find("no_such_site.yaml"), std::string::npos) << e.what();
+  }
+  const ConfigError nested = load_error("site: site.yaml\nname: x\n", "site: other.yaml\n");
+  EXPECT_EQ(nested.key_path(), "site");
+  EXPECT_NE(nested.file().find("site.yaml"), std::string::npos) << nested.what();
 }
 
 }  // namespace

@@ -157,6 +157,30 @@ TEST(SafetyGate, ExplicitPolicyWaitsForTheRequest) {
   EXPECT_FALSE(g.safe());
 }
 
+TEST(SafetyGate, ExplicitAtStartWaitsForTheRequestOnceThenReArmsByItself) {
+  SafetyConfig c = base();
+  c.rearm = RearmPolicy::kExplicitAtStart;
+  SafetyGate g(c);
+  std::uint64_t cycle = arm(g, 10);
+  EXPECT_TRUE(g.safe()) << "armed after a start without the operator's request";
+  EXPECT_EQ(g.reason(), SafeReason::kStartup);
+  g.request_rearm();
+  GateCommand ok = cmd(cycle - 1, 3.0);
+  EXPECT_DOUBLE_EQ(g.apply(cycle++, &ok, kZero, kZero)[0], 3.0);
+  EXPECT_FALSE(g.safe());
+  // A stale command later: safe, and back after rearm_good_commands (3) good ones, no request.
+  EXPECT_TRUE(g.apply(cycle++, nullptr, kZero, kZero).isZero());
+  EXPECT_TRUE(g.safe());
+  EXPECT_EQ(g.reason(), SafeReason::kStale);
+  for (int i = 0; i < 2; ++i) {
+    ok.seq = cycle - 1;
+    EXPECT_TRUE(g.apply(cycle++, &ok, kZero, kZero).isZero()) << "re-armed after " << i + 1;
+  }
+  ok.seq = cycle - 1;
+  EXPECT_DOUBLE_EQ(g.apply(cycle++, &ok, kZero, kZero)[0], 3.0);
+  EXPECT_EQ(g.counters().rearms, 2u);
+}
+
 TEST(SafetyGate, EnterSafeFromTheServiceHolds) {
   SafetyGate g(base());
   std::uint64_t cycle = arm(g, 3);
