@@ -10,9 +10,10 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   iproute2 procps gnuplot-nox python3
 )
-# Optional extras for the test command: clang (libFuzzer target), clang-format.
+# Extras for the test command: clang (libFuzzer target), clang-format, openssl (the DDS Security
+# credentials), systemd (systemd-analyze verifies the units).
 if [[ "${1:-}" == "--test" ]]; then
-  PACKAGES+=(clang clang-format)
+  PACKAGES+=(clang clang-format openssl systemd)
 fi
 
 missing=()

@@ -162,8 +162,11 @@ Participant::Participant(const DdsConfig& config, fdds::DomainParticipantListene
   library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
   eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  // FASTRTPS_DEFAULT_PROFILES_FILE is loaded by Fast DDS itself; a profile_file from the
-  // config is loaded on top of it.
+  // FASTRTPS_DEFAULT_PROFILES_FILE (the systemd units' environment file) is read by Fast DDS
+  // only when asked: without load_profiles() first, the default QoS below would be Fast DDS's
+  // built-in one and the file's default profile ignored (found in session 9). A profile_file
+  // from the config is loaded on top of it.
+  (void)factory->load_profiles();
   if (!config.profile_file.empty() &&
       factory->load_XML_profiles_file(config.profile_file) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("cannot load Fast DDS XML profiles from " + config.profile_file);

@@ -192,12 +192,14 @@ TEST_F(MonitorOfTheLoop, StatusTabulatesEveryServiceWithItsLoopRate) {
   EXPECT_LT(rate, 1100.0) << last.substr(row, 300);
   EXPECT_NEAR(rate, 1e6 / period_us, 0.15 * rate) << last.substr(row, 300);
 
-  const test::RunResult table = monitor({"status", "--duration", "2.5"}, 30s);
+  const test::RunResult table = monitor({"status", "--duration", "3.5"}, 30s);
   ASSERT_EQ(table.exit_code, 0) << table.output;
   EXPECT_NE(table.output.find("SERVICE          STATE        RATE_HZ"), std::string::npos)
       << table.output;
-  // The last table: every service has had two samples by then (exo_can_io's watchdog trips
-  // now and then on this VM, so its state may be "safe" at that moment).
+  // The last table: every service has had two samples by then (3.5 s at the 1 s status
+  // period; 2.5 s was too short for a CI run whose exo_can_io status came late: its rate was
+  // still "-"). exo_can_io's watchdog trips now and then on this VM, so its state may be
+  // "safe" at that moment.
   const std::string last_table = table.output.substr(table.output.rfind("SERVICE "));
   EXPECT_TRUE(std::regex_search(last_table, std::regex("\nexo_can_io +[a-z]+ +[0-9]+\\.[0-9] ")))
       << table.output;

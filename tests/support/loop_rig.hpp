@@ -165,7 +165,9 @@ struct Observer {
   dds::Wakeup wake;
   bool fifo = false;
 
-  explicit Observer(int domain) {
+  explicit Observer(int domain) : Observer(domain, "", "") {}
+  // With a Fast DDS profile of its own (e.g. DDS Security credentials, docs/security.md).
+  Observer(int domain, const std::string& profile_file, const std::string& profile_name) {
     // The observer must not lose samples when the machine is loaded: its thread (and the Fast
     // DDS threads its participant creates, which inherit the policy) run SCHED_FIFO below the
     // loop's priorities where that is permitted; otherwise the test runs as it is.
@@ -175,6 +177,9 @@ struct Observer {
     dds::DdsConfig c;
     c.domain_id = domain;
     c.participant_name = "observer";
+    c.profile_file = profile_file;
+    c.profile_name = profile_name;
+    c.transport = dds::Transport::kSharedMemory;
     c.qos.realtime.history_depth = 2000;
     participant = std::make_unique<dds::Participant>(c);
     frames = std::make_unique<dds::Reader<exo::SensorFramePubSubType>>(
