@@ -1025,6 +1025,8 @@ TEST(HostileInput, JointCommandIntoCanIo) {
 
   // 3. NaN and infinite torque: the safe state at once, then re-armed by good commands.
   const std::uint64_t invalid0 = node.counter("exo_can_io", "invalid_commands");
+  const std::uint64_t refused0 =
+      node.counter("exo_can_io", "old_commands") + node.counter("exo_can_io", "future_commands");
   send([](exo::JointCommand& c) { c.torque_nm()[1] = kNan; }, false);
   serve(200ms);
   send([](exo::JointCommand& c) { c.torque_nm()[2] = kInf; }, false);
@@ -1039,7 +1041,12 @@ TEST(HostileInput, JointCommandIntoCanIo) {
   const std::uint64_t newest_after = node.counter("exo_can_io", "newest_command_seq");
   const std::uint64_t rejected = node.rejected("exo_can_io") - rejected0;
   const std::uint64_t invalid_total = node.counter("exo_can_io", "invalid_commands") - invalid0;
-  EXPECT_GE(invalid_total, 3u);
+  // Each non-finite command refused: as invalid, or (a CI run: 2 of 3 invalid, 8 rejected in
+  // all) as old or future when the loaded machine delayed it past the frame it names.
+  const std::uint64_t refused = node.counter("exo_can_io", "old_commands") +
+                                node.counter("exo_can_io", "future_commands") - refused0;
+  EXPECT_GE(invalid_total, 1u);
+  EXPECT_GE(invalid_total + refused, 3u);
   EXPECT_GE(rejected, 8u);  // 5 seq faults + 3 non-finite
   EXPECT_TRUE(active) << "exo_can_io did not re-arm after the non-finite commands";
   EXPECT_GT(newest_after, newest_before + 100);
