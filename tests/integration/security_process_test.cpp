@@ -115,15 +115,23 @@ Latency measure(Observer& obs, std::chrono::seconds timeout, std::chrono::second
   return l;
 }
 
+bool openssl_found() {
+  return run_command({"/usr/bin/env", "openssl", "version"}, 10s).exit_code == 0;
+}
+
+// deploy/security/make_security.sh into `dir`, with an expired and a foreign identity.
+test::RunResult make_credentials(const std::string& dir) {
+  return run_command(
+      {"/bin/bash", std::string(EXO_SOURCE_DIR) + "/deploy/security/make_security.sh", "--out", dir,
+       "--expired", "exo_expired", "--foreign", "exo_stranger"},
+      120s);
+}
+
 // exo_sim and exo_can_io with their credentials; the rest from strangers and the refused.
 TEST(Security, StrangersNeitherReadNorCommandAndBadCertificatesAreRefused) {
-  if (run_command({"/usr/bin/env", "openssl", "version"}, 10s).exit_code != 0)
-    GTEST_SKIP() << "no openssl to make the credentials with";
+  if (!openssl_found()) GTEST_SKIP() << "no openssl to make the credentials with";
   const std::string dir = "/tmp/exo_security_test_" + std::to_string(getpid()) + "_pki2";
-  const test::RunResult made =
-      run_command({"/bin/bash", std::string(EXO_SOURCE_DIR) + "/deploy/security/make_security.sh",
-                   "--out", dir, "--expired", "exo_expired", "--foreign", "exo_stranger"},
-                  120s);
+  const test::RunResult made = make_credentials(dir);
   ASSERT_EQ(made.exit_code, 0) << made.output;
   Rig rig("security_io");
   std::vector<Process> loop = start_loop(rig, dir, true, 2);
@@ -237,13 +245,9 @@ TEST(Security, StrangersNeitherReadNorCommandAndBadCertificatesAreRefused) {
 // exo_impedance lost its SensorFrames every 1-2 s ("SensorFrame stopped") for 90 s. Run by
 // hand: ./tests/test_security_processes --gtest_also_run_disabled_tests
 TEST(Security, DISABLED_TheWholeLoopRunsSecuredAndItsLatencyCostIsPrinted) {
-  if (run_command({"/usr/bin/env", "openssl", "version"}, 10s).exit_code != 0)
-    GTEST_SKIP() << "no openssl to make the credentials with";
+  if (!openssl_found()) GTEST_SKIP() << "no openssl to make the credentials with";
   const std::string dir = "/tmp/exo_security_test_" + std::to_string(getpid()) + "_pki";
-  const test::RunResult made =
-      run_command({"/bin/bash", std::string(EXO_SOURCE_DIR) + "/deploy/security/make_security.sh",
-                   "--out", dir, "--expired", "exo_expired", "--foreign", "exo_stranger"},
-                  120s);
+  const test::RunResult made = make_credentials(dir);
   ASSERT_EQ(made.exit_code, 0) << made.output;
 
   // Without security first, for the cost: the same loop, the same observer.
