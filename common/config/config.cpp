@@ -202,11 +202,11 @@ std::string yaml_text(const YAML::Node& n) {
   return out.c_str();
 }
 
-// Takes the site file's `site` map into `own` (the service file's map at `path`): keys `own`
-// lacks are copied and recorded as the site's; maps present in both are merged key by key;
-// any other value present in both must be the same.
 const std::string kCommandLine = "<command line>";
 
+// Takes the site file's map `site` into `own` (the service file's map at `path`): keys `own`
+// lacks are copied and recorded as the site's; maps present in both are merged key by key;
+// any other value present in both must be the same.
 void merge_site(YAML::Node own, const YAML::Node& site, const std::string& path,
                 detail::Tracker& tracker) {
   for (const auto& kv : site) {
