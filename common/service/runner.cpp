@@ -252,6 +252,17 @@ int run_service(int argc, char** argv, const ServiceInfo& info, Service& service
     return kExitBadConfig;
   }
 
+  try {
+    if (const std::optional<int> code = service.run_without_dds(logger)) {
+      logger->flush();
+      return *code;
+    }
+  } catch (const std::exception& e) {
+    logger->error("event=failed reason=\"{}\"", e.what());
+    logger->flush();
+    return kExitFailure;
+  }
+
   StatusBoard board;
   logging::RtLog rt_log;
   dds::Wakeup wakeup;

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -92,6 +93,13 @@ class Service {
   /// failed). Checked after every cycle. Real-time safe.
   static constexpr int kKeepRunning = -1;
   virtual int exit_request() const noexcept { return kKeepRunning; }
+  /// Work that needs no DDS and ends the process (exo_learner --train-from): called after
+  /// load_config() and the logger, before the participant exists. A value is the exit code and
+  /// the runner returns it at once (no participant, no loop); nullopt runs the service as
+  /// usual. Throws std::runtime_error on failure (exit 1, logged).
+  virtual std::optional<int> run_without_dds(const std::shared_ptr<spdlog::logger>& /*logger*/) {
+    return std::nullopt;
+  }
   /// A listener for the participant's discovery events, given to it at creation (exo_monitor);
   /// null for the services. Called before configure().
   virtual dds::fdds::DomainParticipantListener* participant_listener() { return nullptr; }

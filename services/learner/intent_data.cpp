@@ -71,7 +71,10 @@ void IntentData::restore(IntentWindow window) {
     while (w.size() > config_.window_points) w.pop_front();
   }
   window_ = std::move(window);
-  new_cycles_ = 0;
+  // A restored window is trained on at the first chance (once it holds min_points): a resumed
+  // learner, or one trained offline (--train-from), publishes its model at the start instead of
+  // after train_every_cycles more cycles.
+  new_cycles_ = config_.train_every_cycles;
 }
 
 TrainedIntent train_intent(const TrainingSet& set, const spgp::TrainingOptions& options) {

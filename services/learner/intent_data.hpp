@@ -66,6 +66,7 @@ class IntentData {
   TrainingSet snapshot();
 
   const IntentWindow& window() const { return window_; }
+  /// Takes a checkpointed window (cut to window_points); ready() as soon as it is big enough.
   void restore(IntentWindow window);
   std::size_t smallest() const;
 

@@ -4,11 +4,13 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <stdexcept>
 
 #include "core/json_number.hpp"
+#include "offline_training.hpp"
 #include "samples.hpp"
 
 namespace exo::learner {
@@ -33,30 +35,6 @@ void make_parent_dirs(const std::string& path) {
 }
 
 }  // namespace
-
-RecordInput to_record_input(const exo::CycleRecord& s) {
-  RecordInput in;
-  in.policy_id = s.policy_id();
-  in.rollout_id = s.rollout_id();
-  in.leg = s.leg();
-  in.cycle.leg = s.leg();
-  in.cycle.points.resize(s.points().size());
-  for (std::size_t i = 0; i < s.points().size(); ++i) {
-    const exo::CyclePoint& p = s.points()[i];
-    learning::GaitPoint& g = in.cycle.points[i];
-    g.phase_rad = p.phase_rad();
-    for (std::size_t j = 0; j < kJoints; ++j) {
-      const auto jj = static_cast<Eigen::Index>(j);
-      g.q_rad[jj] = p.q_rad()[j];
-      g.q_d_rad[jj] = p.q_d_rad()[j];
-      g.q_intent_rad[jj] = p.q_intent_rad()[j];
-      g.force_n[jj] = p.cuff_force_n()[j];
-      g.kp_nm_per_rad[jj] = p.kp_nm_per_rad()[j];
-      g.qdd_d_rad_s2[jj] = p.qdd_d_rad_s2()[j];
-    }
-  }
-  return in;
-}
 
 void to_sample(const std::array<spgp::Model, kJoints>& models, std::uint32_t model_id,
                exo::IntentModel& out) {
@@ -83,6 +61,64 @@ void LearnerService::load_config(const config::Node& root,
                                  const std::map<std::string, std::string>& options) {
   config_ = LearnerServiceConfig::from_config(root);
   fresh_ = options.count("fresh") > 0;
+  if (auto it = options.find("train-from"); it != options.end()) {
+    train_from_ = it->second;
+    if (config_.checkpoint_file.empty()) {
+      throw config::ConfigError(root.file(), "learner.checkpoint_file",
+                                "--train-from writes the learning state there: set it");
+    }
+  }
+}
+
+std::optional<LearnerCheckpoint> LearnerService::load_start_checkpoint() const {
+  if (config_.checkpoint_file.empty() || fresh_ || !file_exists(config_.checkpoint_file))
+    return std::nullopt;
+  auto loaded = load_learner_checkpoint(config_.checkpoint_file);
+  if (!loaded) {
+    throw std::runtime_error(loaded.error().message +
+                             " (start with --fresh to discard it and learn from scratch)");
+  }
+  return std::move(loaded.value());
+}
+
+std::optional<int> LearnerService::run_without_dds(const std::shared_ptr<spdlog::logger>& logger) {
+  if (train_from_.empty()) return std::nullopt;
+  make_parent_dirs(config_.checkpoint_file);
+  const std::optional<LearnerCheckpoint> start = load_start_checkpoint();
+  logger->info("event=offline_start recording={} from={} checkpoint={}", train_from_,
+               start ? "checkpoint" : (fresh_ ? "fresh(--fresh)" : "fresh"),
+               config_.checkpoint_file);
+  const OfflineResult r = train_from_recording(config_, start, train_from_);
+  const OfflineSummary& s = r.summary;
+  if (!s.damaged.empty()) logger->warn("event=recording_damaged reason=\"{}\"", s.damaged);
+  for (std::size_t leg = 0; leg < kLegs; ++leg) {
+    const OfflineLegSummary& l = s.legs[leg];
+    logger->info(
+        "event=offline_policy leg={} rollouts={} updated={} kept_checkpoint_mean={} "
+        "best_cost={:.4g} median_cost={:.4g} worst_cost={:.4g} effective_rollouts={:.3g} "
+        "mean_shift={:.4g}",
+        leg, l.rollouts, l.updated, l.kept_checkpoint_mean, l.best_cost, l.median_cost,
+        l.worst_cost, l.effective_rollouts, l.mean_shift);
+  }
+  if (s.intent_trained) {
+    logger->info(
+        "event=offline_intent points={} seconds={:.2f} rmse_rad=[{:.4f}, {:.4f}, {:.4f}, {:.4f}]",
+        s.intent_points, s.intent_seconds, s.intent_rmse_rad[0], s.intent_rmse_rad[1],
+        s.intent_rmse_rad[2], s.intent_rmse_rad[3]);
+  } else {
+    logger->warn("event=offline_intent points={} trained=false reason=\"{}\"", s.intent_points,
+                 s.intent_error);
+  }
+  if (auto e = save_learner_checkpoint(config_.checkpoint_file, r.checkpoint)) {
+    throw std::runtime_error("cannot write the checkpoint: " + e->message);
+  }
+  logger->info(
+      "event=offline_done records={} cycle_records={} policies={} unmatched={} bad_cycles={} "
+      "checkpoint={}",
+      s.records, s.cycle_records, s.policies, s.unmatched, s.bad_cycles, config_.checkpoint_file);
+  std::printf("%s\n", summary_json(s).c_str());
+  std::fflush(stdout);
+  return 0;
 }
 
 void LearnerService::configure(service::Context& ctx) {
@@ -94,15 +130,7 @@ void LearnerService::configure(service::Context& ctx) {
     if (!f->empty()) make_parent_dirs(*f);
   }
   // The learning state: resumed from the checkpoint unless --fresh (or there is none yet).
-  std::optional<LearnerCheckpoint> resumed;
-  if (!config_.checkpoint_file.empty() && !fresh_ && file_exists(config_.checkpoint_file)) {
-    auto loaded = load_learner_checkpoint(config_.checkpoint_file);
-    if (!loaded) {
-      throw std::runtime_error(loaded.error().message +
-                               " (start with --fresh to discard it and learn from scratch)");
-    }
-    resumed = std::move(loaded.value());
-  }
+  std::optional<LearnerCheckpoint> resumed = load_start_checkpoint();
   data_ = std::make_unique<IntentData>(config_.intent);
   if (resumed) {
     try {

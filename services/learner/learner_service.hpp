@@ -28,13 +28,12 @@
 #include "intent_data.hpp"
 #include "learner_checkpoint.hpp"
 #include "learner_config.hpp"
+#include "record_input.hpp"
 #include "rollout_planner.hpp"
 #include "service/service.hpp"
 
 namespace exo::learner {
 
-/// CycleRecord sample -> planner input. Not real-time (allocates the points).
-RecordInput to_record_input(const exo::CycleRecord& sample);
 /// motion::Policy -> Policy sample.
 void to_sample(const motion::Policy& policy, exo::Policy& out);
 /// Four joint models -> IntentModel sample (the form exo_gait_phase's convert_model reads).
@@ -53,6 +52,9 @@ class LearnerService final : public service::Service {
   void report() override;
   void shutdown() noexcept override;
   int exit_request() const noexcept override { return exit_request_.load(); }
+  /// --train-from RECORDING: offline training into the checkpoint (offline_training.hpp), then
+  /// exit 0; without the option nullopt (the service runs online).
+  std::optional<int> run_without_dds(const std::shared_ptr<spdlog::logger>& logger) override;
 
  private:
   void run_worker();
@@ -62,9 +64,13 @@ class LearnerService final : public service::Service {
   void handle_training();
   bool save_checkpoint();
   void note_discard(RecordVerdict v, const RecordInput& in);
+  /// The checkpoint to start from: nullopt with --fresh, without a checkpoint_file or before
+  /// the first one exists. Throws std::runtime_error naming the file when it cannot be used.
+  std::optional<LearnerCheckpoint> load_start_checkpoint() const;
 
   LearnerServiceConfig config_;
   bool fresh_ = false;
+  std::string train_from_;  ///< --train-from: the recording to learn from offline
   std::shared_ptr<spdlog::logger> logger_;
   service::StatusBoard* status_ = nullptr;
 

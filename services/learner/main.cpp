@@ -17,7 +17,19 @@ int main(int argc, char** argv) {
       "before it is sent. From the same records it trains the SPGP intent model on its own\n"
       "thread and publishes IntentModel. The learning state is checkpointed atomically after\n"
       "every update and at shutdown, and resumed at start.";
-  info.options = {{"fresh", "", "ignore the checkpoint and start learning over"}};
+  info.options = {
+      {"fresh", "", "ignore the checkpoint and start learning over"},
+      {"train-from", "RECORDING",
+       "learn offline from an exo_record file (its CycleRecord and\n"
+       "                       Policy topics) into learner.checkpoint_file, print a JSON\n"
+       "                       summary line and exit 0, without joining the domain; the\n"
+       "                       online learner then resumes from that checkpoint. Starts from\n"
+       "                       the checkpoint unless --fresh. Moves each leg's mean to the\n"
+       "                       PI^2-weighted average of the recorded rollouts (costed with\n"
+       "                       this configuration) and fills the SPGP data window; goals and\n"
+       "                       exploration are not learned offline (docs/learning.md). Exit 1\n"
+       "                       when the file cannot be read or holds no CycleRecord; a signal\n"
+       "                       ends it before the checkpoint is written (the old one stays)"}};
   info.config_help =
       "  motion: {...}          the trajectory service's motion section (basis counts, gains,\n"
       "                         bounds, recorder): sizes the parameter vector and is the box\n"

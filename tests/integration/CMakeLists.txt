@@ -163,8 +163,10 @@ if(TARGET exo_learner AND TARGET exo_learner_core)
   exo_gtest(test_learner_processes SOURCES learner_process_test.cpp
     DEPS exo_test_process exo_learner_core exo_dds exo_types LABELS integration TIMEOUT 120)
   target_compile_definitions(test_learner_processes PRIVATE
-    EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>" FAKE_TRAJECTORY_BIN="$<TARGET_FILE:fake_trajectory>")
-  add_dependencies(test_learner_processes exo_learner fake_trajectory)
+    EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>" FAKE_TRAJECTORY_BIN="$<TARGET_FILE:fake_trajectory>"
+    EXO_RECORD_BIN="$<TARGET_FILE:exo_record>")
+  add_dependencies(test_learner_processes exo_learner fake_trajectory exo_record)
+  target_include_directories(test_learner_processes PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/learner)
 endif()
 
 # exo_learner in a second network namespace (veth pair) against sim + the real-time services:

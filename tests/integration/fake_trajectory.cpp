@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "config/config.hpp"
+#include "cycle_sample.hpp"
 #include "dds/endpoints.hpp"
 #include "exo_types/cycle_recordPubSubTypes.h"
 #include "exo_types/policyPubSubTypes.h"
@@ -144,21 +145,7 @@ int main(int argc, char** argv) {
     record.leg(static_cast<std::uint8_t>(leg));
     record.cycle_index(cycle_index[leg]++);
     record.duration_ns(static_cast<long long>(2 * period_ms) * 1'000'000);
-    record.points().resize(cycle.points.size());
-    for (std::size_t i = 0; i < cycle.points.size(); ++i) {
-      const exo::learning::GaitPoint& g = cycle.points[i];
-      exo::CyclePoint& pt = record.points()[i];
-      pt.phase_rad(g.phase_rad);
-      for (std::size_t j = 0; j < exo::kJoints; ++j) {
-        const auto jj = static_cast<Eigen::Index>(j);
-        pt.q_rad()[j] = g.q_rad[jj];
-        pt.q_d_rad()[j] = g.q_d_rad[jj];
-        pt.q_intent_rad()[j] = g.q_intent_rad[jj];
-        pt.cuff_force_n()[j] = g.force_n[jj];
-        pt.kp_nm_per_rad()[j] = g.kp_nm_per_rad[jj];
-        pt.qdd_d_rad_s2()[j] = g.qdd_d_rad_s2[jj];
-      }
-    }
+    exo::learner::testing::fill_points(cycle, record);
     if (active.policy_id != 0) {
       ++known;
       if (mismatch_every > 0 && known % static_cast<std::uint64_t>(mismatch_every) == 0) {

@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <regex>
@@ -22,6 +23,7 @@
 #include "dds/endpoints.hpp"
 #include "exo_types/intent_modelPubSubTypes.h"
 #include "exo_types/service_statusPubSubTypes.h"
+#include "fake_trajectory.hpp"
 #include "learner_checkpoint.hpp"
 #include "process.hpp"
 
@@ -54,6 +56,13 @@ std::optional<double> field(const std::string& line, const std::string& key) {
   return std::nullopt;
 }
 
+dds::DdsConfig observer_config(int domain) {
+  dds::DdsConfig c;
+  c.domain_id = domain;
+  c.participant_name = "observer";
+  return c;
+}
+
 struct Rig {
   int domain = test::unique_domain_id();
   std::string dir;
@@ -71,14 +80,8 @@ struct Rig {
     std::ofstream(cfg) << "dds: {domain_id: " << domain
                        << ", qos: {records: {history_depth: 512}}}\n"
                        << R"(status: {period_s: 0.2}
-motion:
-  shape_basis: {count: 6}
-  gain_basis: {count: 4}
-  gains: {kp_min_nm_per_rad: 10.0, kp_max_nm_per_rad: 120.0, kp_initial_nm_per_rad: 50.0}
-  bounds: {shape_weight_max_abs: 2.0, goal_min_rad: [-0.4, -0.1, -0.4, -0.1],
-           goal_max_rad: [0.6, 0.8, 0.6, 0.8]}
-  recorder: {points: 40}
-learner:
+)" << learner::testing::kToyMotionYaml
+                       << R"(learner:
   checkpoint_file: )" << checkpoint
                        << "\n  progress_file: " << progress << R"(
   learning:
@@ -87,15 +90,8 @@ learner:
     exploration: {shape_rad: 0.1, gain_nm_per_rad: 8.0, goal_rad: 0.03}
     shape_gain: {algorithm: efficient_pi2_cmaes, rollouts_per_update: 8}
     goal: {algorithm: efficient_pi2_cmaes, rollouts_per_update: 3}
-    cost:
-      w_gain: 1.0e-3
-      w_acc: 0.0
-      w_via: 20.0
-      w_terminal: 0.0
-      joints: leg
-      via_points: [{phase_rad: 0.5}, {phase_rad: 1.6}, {phase_rad: 2.7}, {phase_rad: 3.8},
-                   {phase_rad: 4.9}, {phase_rad: 5.9}]
-  intent:
+)" << learner::testing::kToyCostYaml
+                       << R"(  intent:
     min_points: 100
     window_points: 600
     train_every_cycles: 30
@@ -150,10 +146,7 @@ std::string line_with(const std::string& text, const std::string& needle) {
 TEST(LearnerProcess, CompletesUpdatesTheCostFallsMismatchesAreDiscardedAndAModelIsPublished) {
   Rig rig("learn");
   // The test's own reader of IntentModel (transient local: it gets the last one anyway).
-  dds::DdsConfig dc;
-  dc.domain_id = rig.domain;
-  dc.participant_name = "observer";
-  dds::Participant participant(dc);
+  dds::Participant participant(observer_config(rig.domain));
   dds::Reader<exo::IntentModelPubSubType> models(participant, dds::topics::kIntentModel,
                                                  dds::TopicClass::kState);
   dds::Reader<exo::ServiceStatusPubSubType> status(participant, dds::topics::kServiceStatus,
@@ -293,6 +286,91 @@ TEST(LearnerProcess, BadKeyExitsWithCode2AndOneLineNamingIt) {
   EXPECT_EQ(h.exit_code, 0);
   EXPECT_NE(h.output.find("--fresh"), std::string::npos);
   std::remove(path.c_str());
+}
+
+// issue 9, "The learner can train offline from a recording": a session of the learner and the
+// fake trajectory service recorded with exo_record, learned from with --train-from into the
+// checkpoint, and the online learner resuming from it (and publishing an intent model from
+// the recorded data before any new record arrives).
+TEST(LearnerProcess, TrainsOfflineFromARecordingAndTheOnlineLearnerResumesFromIt) {
+  Rig rig("offline");
+  const std::string rec = rig.dir + "/session.exorec";
+  const std::string rec_cfg = rig.dir + "/record.yaml";
+  std::ofstream(rec_cfg) << "dds: {domain_id: " << rig.domain << "}\n";
+  {
+    Process learner = rig.learner("online.log");
+    ASSERT_TRUE(rig.wait_log("online.log", "event=active", 20s))
+        << read_file(rig.dir + "/online.log");
+    Process traj = rig.trajectory(0);
+    const test::RunResult r =
+        test::run_command({EXO_RECORD_BIN, "--out", rec, "--topics", "CycleRecord,Policy",
+                           "--duration", "6", "--config", rec_cfg},
+                          30s);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    traj.kill(SIGTERM);
+    (void)traj.wait(5s);
+    learner.kill(SIGTERM);
+    EXPECT_EQ(learner.wait(10s), 0);
+  }
+  std::remove(rig.checkpoint.c_str());
+
+  const test::RunResult off = test::run_command(
+      {EXO_LEARNER_BIN, "--config", rig.cfg, "--train-from", rec, "--fresh"}, 120s);
+  ASSERT_EQ(off.exit_code, 0) << off.output;
+  std::string summary;
+  std::istringstream lines(off.output);
+  for (std::string l; std::getline(lines, l);) {
+    if (l.rfind("{\"recording\":", 0) == 0) summary = l;
+  }
+  ASSERT_FALSE(summary.empty()) << off.output;
+  std::printf("%s\n", summary.c_str());
+  EXPECT_GT(field(summary, "cycle_records").value_or(0), 100.0) << summary;
+  EXPECT_GT(field(summary, "policies").value_or(0), 50.0) << summary;
+  EXPECT_EQ(field(summary, "undecodable"), 0.0) << summary;
+  EXPECT_NE(summary.find("\"updated\":true"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"trained\":true"), std::string::npos) << summary;
+  EXPECT_NE(off.output.find("event=offline_done"), std::string::npos) << off.output;
+  ASSERT_TRUE(std::filesystem::exists(rig.checkpoint)) << off.output;
+
+  // Online again, without a trajectory service: it resumes the offline state and publishes an
+  // intent model from the recorded data at once.
+  dds::Participant participant(observer_config(rig.domain));
+  dds::Reader<exo::IntentModelPubSubType> models(participant, dds::topics::kIntentModel,
+                                                 dds::TopicClass::kState);
+  Process resumed = rig.learner("resumed.log");
+  ASSERT_TRUE(rig.wait_log("resumed.log", "event=resumed", 20s))
+      << read_file(rig.dir + "/resumed.log");
+  const std::string log = line_with(read_file(rig.dir + "/resumed.log"), "event=resumed");
+  EXPECT_GE(field(log, "intent_points").value_or(0), 100.0) << log;
+  exo::IntentModel m;
+  bool got = false;
+  for (int i = 0; i < 300 && !got; ++i) {
+    got = models.take_latest(m);
+    if (!got) std::this_thread::sleep_for(50ms);
+  }
+  EXPECT_TRUE(got) << "no IntentModel from the offline window: "
+                   << read_file(rig.dir + "/resumed.log");
+  resumed.kill(SIGTERM);
+  EXPECT_EQ(resumed.wait(10s), 0);
+}
+
+TEST(LearnerProcess, TrainFromRefusesAMissingRecordingAndAConfigWithoutACheckpointFile) {
+  Rig rig("offline_bad");
+  const std::string missing = rig.dir + "/nothing.exorec";
+  const test::RunResult r =
+      test::run_command({EXO_LEARNER_BIN, "--config", rig.cfg, "--train-from", missing}, 20s);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(missing), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(rig.checkpoint)) << "a checkpoint written from nothing";
+
+  const std::string no_ckpt = rig.dir + "/no_checkpoint.yaml";
+  std::ofstream(no_ckpt) << "learner:\n  learning:\n    seed: 1\n";
+  const test::RunResult c =
+      test::run_command({EXO_LEARNER_BIN, "--config", no_ckpt, "--train-from", missing}, 20s);
+  EXPECT_EQ(c.exit_code, 2) << c.output;
+  EXPECT_NE(c.output.find("learner.checkpoint_file"), std::string::npos) << c.output;
+  const test::RunResult h = test::run_command({EXO_LEARNER_BIN, "--help"}, 10s);
+  EXPECT_NE(h.output.find("--train-from RECORDING"), std::string::npos) << h.output;
 }
 
 }  // namespace

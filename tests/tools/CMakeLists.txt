@@ -13,3 +13,10 @@ if(NOT EXO_SANITIZE)
     ${PROJECT_BINARY_DIR}/tests)
   exo_apply_warnings(rt_audit_selftest)
 endif()
+
+# A scheduling-noise injector (SCHED_FIFO bursts on every CPU): reproduces a loaded CI
+# machine's stalls on a quiet one, for the process tests' load-sensitive bounds.
+add_executable(sched_noise sched_noise.cpp)
+target_link_libraries(sched_noise PRIVATE Threads::Threads)
+set_target_properties(sched_noise PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+exo_apply_warnings(sched_noise)

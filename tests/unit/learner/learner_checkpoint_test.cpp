@@ -12,6 +12,7 @@
 #include <string>
 
 #include "config/config.hpp"
+#include "fake_trajectory.hpp"
 #include "motion/policy_switch.hpp"
 #include "toy_walker.hpp"
 
@@ -32,12 +33,7 @@ learner:
   intent: {min_points: 50, training: {num_inducing: 10}}
 )";
 
-LearnerServiceConfig make_config() {
-  const config::Document doc = config::Document::from_string(kYaml, "test.yaml");
-  LearnerServiceConfig c = LearnerServiceConfig::from_config(doc.root());
-  doc.finish();
-  return c;
-}
+LearnerServiceConfig make_config() { return testing::config_from_yaml(kYaml); }
 
 // Runs `records` heel strikes through a planner and an intent window.
 void run(const LearnerServiceConfig& config, RolloutPlanner& planner, IntentData& data,

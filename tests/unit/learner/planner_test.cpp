@@ -12,20 +12,14 @@
 #include <vector>
 
 #include "config/config.hpp"
+#include "fake_trajectory.hpp"
 #include "motion/policy_switch.hpp"
 #include "toy_walker.hpp"
 
 namespace exo::learner {
 namespace {
 
-const char* kYaml = R"(
-motion:
-  shape_basis: {count: 6}
-  gain_basis: {count: 4}
-  gains: {kp_min_nm_per_rad: 10.0, kp_max_nm_per_rad: 120.0, kp_initial_nm_per_rad: 50.0}
-  bounds: {shape_weight_max_abs: 2.0, goal_min_rad: [-0.4, -0.1, -0.4, -0.1],
-           goal_max_rad: [0.6, 0.8, 0.6, 0.8]}
-  recorder: {points: 40}
+const std::string kYaml = std::string(testing::kToyMotionYaml) + R"(
 learner:
   learning:
     seed: 7
@@ -34,61 +28,18 @@ learner:
     exploration: {shape_rad: 0.1, gain_nm_per_rad: 8.0, goal_rad: 0.03}
     shape_gain: {algorithm: efficient_pi2_cmaes, rollouts_per_update: 8}
     goal: {algorithm: efficient_pi2_cmaes, rollouts_per_update: 3}
-    cost:
-      w_gain: 1.0e-3
-      w_acc: 0.0
-      w_via: 20.0
-      w_terminal: 0.0
-      joints: leg
-      via_points: [{phase_rad: 0.5}, {phase_rad: 1.6}, {phase_rad: 2.7}, {phase_rad: 3.8},
-                   {phase_rad: 4.9}, {phase_rad: 5.9}]
-  intent: {enabled: false}
+)" + std::string(testing::kToyCostYaml) +
+                          R"(  intent: {enabled: false}
 )";
 
 LearnerServiceConfig make_config(const std::string& yaml = kYaml) {
-  const config::Document doc = config::Document::from_string(yaml, "test.yaml");
-  LearnerServiceConfig c = LearnerServiceConfig::from_config(doc.root());
-  doc.finish();
-  return c;
+  return testing::config_from_yaml(yaml);
 }
-
-// The trajectory service as far as the learner can tell: the newest valid Policy is applied at
-// each leg's heel strike; a rollout runs one cycle, then the leg reverts to its mean.
-struct FakeTrajectory {
-  const LearnerServiceConfig& config;
-  motion::PolicyValidator validator{config.motion};
-  motion::PolicySwitch sw{motion::flat_policy(config.motion, config.initial_goal_rad),
-                          motion::AfterRollout::kMean};
-  std::size_t next_leg = 0;
-  std::uint64_t rejected = 0;
-
-  void offer(const std::optional<motion::Policy>& p) {
-    if (!p) return;
-    if (!validator.check(*p).ok()) {
-      ++rejected;
-      return;
-    }
-    sw.offer(*p);
-  }
-  // The next heel strike (legs alternate): the record of the cycle that ended, then the switch.
-  RecordInput heel_strike() {
-    const std::size_t leg = next_leg;
-    next_leg ^= 1u;
-    const motion::Policy& active = sw.active(static_cast<Leg>(leg));
-    RecordInput r;
-    r.policy_id = active.policy_id;
-    r.rollout_id = active.rollout_id;
-    r.leg = static_cast<std::uint8_t>(leg);
-    r.cycle = testing::toy_cycle(config.motion, active, r.leg);
-    (void)sw.on_cycle_boundary(static_cast<Leg>(leg));
-    return r;
-  }
-};
 
 TEST(RolloutPlanner, LearnsThroughTheTrajectorySwitchingAndTheCostFalls) {
   const LearnerServiceConfig config = make_config();
   RolloutPlanner planner(config);
-  FakeTrajectory traj{config};
+  testing::FakeTrajectory traj{config};
   traj.offer(planner.start());
   std::vector<UpdateSummary> updates;
   for (int i = 0; i < 1200; ++i) {
@@ -155,7 +106,7 @@ TEST(RolloutPlanner, NeverPublishesAPolicyOutsideTheTrajectoryBounds) {
   const LearnerServiceConfig config = make_config(yaml);
   RolloutPlanner planner(config);
   const motion::PolicyValidator validator(config.motion);
-  FakeTrajectory traj{config};
+  testing::FakeTrajectory traj{config};
   std::optional<motion::Policy> p = planner.start();
   std::size_t checked = 0;
   for (int i = 0; i < 600; ++i) {
