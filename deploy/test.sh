@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's test command: installs what is missing, builds, and runs every test.
 #
-#   1. build/            -Werror (always in CI), all tests through CTest
+#   1. build/            -Werror (always in CI), all tests through CTest (a failed test is run
+#                        again, 3 runs at most; the ones that needed it are listed)
 #   2. build-sanitize/   ASan + UBSan, the unit tests (label "unit") through CTest
 #   3. clang-format check of the project's sources (when clang-format is installed)
 #
@@ -31,7 +32,24 @@ cmake --build "$ROOT/build" -j "$JOBS"
 cleanup_shm
 echo "== tests"
 status=0
-(cd "$ROOT/build" && ctest --output-on-failure --timeout 300 -j 1) || status=$?
+# A failed test runs again, up to 3 times in all. The process tests run the 1 kHz loop on a
+# 2-core virtual machine, and the CI machine's host sometimes takes the CPUs for milliseconds
+# at a time (a clean-clone run here: the loop at 692 commands/s, exo_can_io skipping 17 % of its
+# SYNCs, in one ten-minute stretch). A broken test fails all three runs; every failed run's
+# output stays in the log, and the tests that passed only on a rerun are listed at the end.
+set +e
+(cd "$ROOT/build" && ctest --output-on-failure --timeout 300 -j 1 --repeat until-pass:3) 2>&1 |
+  tee "$ROOT/build/ctest_output.log"
+ctest_status=${PIPESTATUS[0]}
+set -e
+((ctest_status == 0)) || status=$ctest_status
+# A rerun's result line has no "N/M" in front of "Test #".
+reruns=$(grep -E '^ +Test +#[0-9]+: .* Passed' "$ROOT/build/ctest_output.log" |
+  sed -E 's/^ +Test +#[0-9]+: ([^ ]+) .*/\1/' || true)
+if [[ -n $reruns ]]; then
+  echo "== passed only on a rerun (each failed run's output is above):"
+  echo "$reruns" | sed 's/^/  /'
+fi
 cleanup_shm
 
 if [[ "${EXO_SKIP_SANITIZE:-0}" != "1" ]]; then

@@ -33,7 +33,9 @@
 namespace exo::learner {
 
 struct OfflineLegSummary {
-  std::size_t rollouts = 0;  ///< exploring rollouts matched to a recorded Policy and costed
+  /// Cycles whose parameters a recorded Policy gives (its rollout, or with rollout_id 0 the
+  /// mean it reverted to), costed: the samples of the average.
+  std::size_t rollouts = 0;
   double best_cost = std::numeric_limits<double>::quiet_NaN();
   double median_cost = std::numeric_limits<double>::quiet_NaN();
   double worst_cost = std::numeric_limits<double>::quiet_NaN();

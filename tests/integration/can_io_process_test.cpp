@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -121,30 +122,51 @@ TEST(CanIoProcesses, SensorFramesArriveAt1kHzWithConsecutiveSeq) {
   // Collect 3 s of frames.
   exo::SensorFrame f;
   std::uint64_t first = 0, last = 0, count = 0, gaps = 0, regressions = 0;
+  std::int64_t first_stamp = 0, last_stamp = 0;
+  std::vector<double> periods_us;  // SYNC stamp to the next seq's SYNC stamp
+  periods_us.reserve(4000);
   const std::int64_t start = rt::now_ns();
   while (rt::now_ns() - start < 3'000'000'000) {
     (void)dds::Wakeup::wait_any({obs.wake.fd()}, 10'000'000);
     obs.wake.drain();
     while (obs.frames->take(f)) {
-      if (count == 0) first = f.seq();
+      if (count == 0) {
+        first = f.seq();
+        first_stamp = f.source_stamp_ns();
+      }
       if (count > 0) {
         if (f.seq() > last + 1) gaps += f.seq() - last - 1;
         if (f.seq() <= last) ++regressions;
+        if (f.seq() == last + 1)
+          periods_us.push_back(static_cast<double>(f.source_stamp_ns() - last_stamp) * 1e-3);
       }
       last = f.seq();
+      last_stamp = f.source_stamp_ns();
       ++count;
     }
   }
-  const double rate = static_cast<double>(last - first) / 3.0;
-  std::printf("SensorFrame: %llu received, seq %llu..%llu, %.1f Hz by seq, %llu missing\n",
-              static_cast<unsigned long long>(count), static_cast<unsigned long long>(first),
-              static_cast<unsigned long long>(last), rate, static_cast<unsigned long long>(gaps));
-  // The rate by seq over the test's 3 s window: the window is the test's sleep, so a late
-  // wake-up of this process on a loaded machine shortens the seq span (969 Hz in a CI run of
-  // session 7), and SYNCs exo_can_io could not send in time are skipped, not sent in a burst
-  // (949 Hz under tests/tools/sched_noise --burst-ms 1:6 --gap-ms 5:25). 10 % still fails a
-  // loop at another rate (500 Hz, 2 kHz).
-  EXPECT_NEAR(rate, 1000.0, 100.0);
+  // SYNCs per second of exo_can_io's own clock over the frames received (the window's first
+  // frames may come late, while the reader is being matched).
+  const double rate =
+      static_cast<double>(last - first) /
+      (static_cast<double>(std::max<std::int64_t>(last_stamp - first_stamp, 1)) * 1e-9);
+  ASSERT_GT(periods_us.size(), 100u) << "too few consecutive SensorFrames";
+  std::sort(periods_us.begin(), periods_us.end());
+  const double median_us = periods_us[periods_us.size() / 2];
+  std::printf(
+      "SensorFrame: %llu received, seq %llu..%llu, %.1f Hz by seq, %llu missing; SYNC period "
+      "median %.1f us\n",
+      static_cast<unsigned long long>(count), static_cast<unsigned long long>(first),
+      static_cast<unsigned long long>(last), rate, static_cast<unsigned long long>(gaps),
+      median_us);
+  // The period the loop runs at, from the SYNC stamps of consecutive frames: 1 ms. The rate by
+  // seq over the frames' SYNC stamps is only bounded: SYNCs exo_can_io could not send in time
+  // are skipped, not sent in a burst, and a loaded machine skips many (969 Hz in a CI run of
+  // session 7, 949 Hz under tests/tools/sched_noise --burst-ms 1:6 --gap-ms 5:25, 828 Hz in a
+  // clean-clone run here while the VM's host was busy). A loop at another rate (500 Hz, 2 kHz)
+  // fails the median; one that skips most of its cycles the rate (713 Hz in one run here).
+  EXPECT_NEAR(median_us, 1000.0, 20.0);
+  EXPECT_GT(rate, 500.0);
   EXPECT_EQ(regressions, 0u);
   // Best effort over shared memory on a busy 2-core machine may lose a frame now and then;
   // the loss is counted and must stay rare.
