@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <fastdds/rtps/transport/TransportInterface.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
@@ -15,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -86,6 +88,66 @@ void apply_discovery(const DdsConfig& c, fdds::DomainParticipantQos& qos) {
         eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
     builtin.discovery_config.m_DiscoveryServers.push_back(server);
   }
+}
+
+// `transport: both`: user traffic between same-host endpoints over shared memory only.
+// Fast DDS 2.9 announces every endpoint with all its participant's default locators, shared
+// memory and UDP alike, and a writer then sends each sample over both (measured with
+// scripts/monitor_netns_experiment.sh: three UDP sends per SensorFrame on exo_can_io's
+// real-time thread, one per same-host reader, beside the shared-memory ones). With shared
+// memory as the only user-traffic locator, same-host endpoints meet over it alone; a participant
+// on another host cannot use that locator, still discovers this one over UDP (metatraffic
+// unicast keeps both transports) and is written to at its own readers' UDP locators. This
+// participant's readers are therefore unreachable from other hosts: a remote tool can watch the
+// real-time topics, not write them (docs/architecture.md "Watching from another host").
+// Discovery multicast is the shared-memory one, so that shared-memory-only participants of the
+// host discover this one (Fast DDS leaves it out when UDP provides a multicast locator).
+// Returns false when the participant id is not known (Fast DDS chooses it; nothing changed).
+bool keep_user_traffic_local(const DdsConfig& c, fdds::DomainParticipantQos& qos) {
+  const std::int32_t id = qos.wire_protocol().participant_id;
+  if (c.transport != Transport::kBoth || id < 0) return false;
+  for (const auto& descriptor : qos.transport().user_transports) {
+    auto* shm = dynamic_cast<SharedMemTransportDescriptor*>(descriptor.get());
+    if (shm == nullptr) continue;
+    // The transport object is only asked for its locators (it carries this host's id, which
+    // Fast DDS computes); it is never initialised, so it opens no shared memory.
+    const std::unique_ptr<eprosima::fastdds::rtps::TransportInterface> transport(
+        shm->create_transport());
+    const auto& ports = qos.wire_protocol().port;
+    const auto domain = static_cast<std::uint32_t>(c.domain_id);
+    const std::uint32_t user_port = ports.portBase + ports.domainIDGain * domain + ports.offsetd3 +
+                                    ports.participantIDGain * static_cast<std::uint32_t>(id);
+    const std::uint32_t meta_port = ports.getUnicastPort(domain, static_cast<std::uint32_t>(id));
+    eprosima::fastrtps::rtps::LocatorList_t user;
+    eprosima::fastrtps::rtps::LocatorList_t meta;
+    eprosima::fastrtps::rtps::LocatorList_t multicast;
+    if (!transport->getDefaultUnicastLocators(user, user_port) || user.empty() ||
+        !transport->getDefaultUnicastLocators(meta, meta_port) || meta.empty() ||
+        !transport->getDefaultMetatrafficMulticastLocators(multicast,
+                                                           ports.getMulticastPort(domain))) {
+      return false;
+    }
+    // Metatraffic unicast over both: shared memory for this host, UDP (the any-address, which
+    // Fast DDS expands to the whitelisted interfaces) for the others.
+    Locator_t udp_meta;
+    udp_meta.kind = LOCATOR_KIND_UDPv4;
+    udp_meta.port = meta_port;
+    IPLocator::setIPv4(udp_meta, 0, 0, 0, 0);
+    meta.push_back(udp_meta);
+    qos.wire_protocol().default_unicast_locator_list = user;
+    qos.wire_protocol().builtin.metatrafficUnicastLocatorList = meta;
+    qos.wire_protocol().builtin.metatrafficMulticastLocatorList = multicast;
+    // Initial peers replace the multicast locators as the destinations of the participant's
+    // announcements: without the shared-memory one among them, same-host participants would
+    // only hear of each other through the UDP peers (measured: none did, unless the host's own
+    // address was a peer, and then they met over UDP loopback).
+    auto& peers = qos.wire_protocol().builtin.initialPeersList;
+    if (!peers.empty()) {
+      for (const auto& locator : multicast) peers.push_back(locator);
+    }
+    return true;
+  }
+  return false;
 }
 
 // Blocks until the interfaces a participant for other hosts needs are running (see
@@ -188,6 +250,12 @@ Participant::Participant(const DdsConfig& config, fdds::DomainParticipantListene
         config.domain_id,
         config.transport == Transport::kSharedMemory || config.transport == Transport::kBoth,
         config.transport != Transport::kSharedMemory);
+  }
+  if (config.transport == Transport::kBoth && !keep_user_traffic_local(config, qos)) {
+    spdlog::warn(
+        "event=dds_both_unrestricted participant={} reason=\"no participant id of ours: "
+        "same-host samples may go over UDP as well\"",
+        config.participant_name);
   }
   // Discovery callbacks do not depend on the mask; no status goes to this listener.
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), qos,

@@ -23,6 +23,13 @@
 #   --rt-addr A          the real-time host's address on the link to the learning host
 #   --learner-addr B     the learning host's address (both or neither: without them the
 #                        learner runs on the real-time host, over shared memory)
+#   --monitor-host M     a host that watches the real-time host with exo_monitor or another
+#                        DDS tool (repeatable; sim and rt roles): the real-time services get
+#                        `transport: both` (docs/monitoring.md "From another host"); samples
+#                        between them stay on shared memory, and the monitoring network cannot
+#                        write to them. Not with --learner-addr (the learner would get the
+#                        real-time services' samples twice: over the link and directly)
+#   --monitor-addr A     the real-time host's address on the monitoring network [--rt-addr]
 #   --discovery-server A:P   a Fast DDS Discovery Server for the link, run on the real-time
 #                        host by exo-discovery.service (A is --rt-addr)
 #   --rt-cpus LIST       CPUAffinity of the real-time services [every CPU]
@@ -46,7 +53,7 @@ fail() { echo "install.sh: $*" >&2; exit 2; }
 
 ROLE="" DESTDIR="" BINDIR=/opt/exo/bin COPY_FROM=auto CONFDIR=/etc/exo
 UNITDIR=/etc/systemd/system STATEDIR=/var/lib/exo USER_NAME=exo DOMAIN=0
-RT_ADDR="" LN_ADDR="" DISCOVERY="" RT_CPUS="" OTHER_CPUS="" ENABLE=0
+RT_ADDR="" LN_ADDR="" DISCOVERY="" RT_CPUS="" OTHER_CPUS="" ENABLE=0 MON_HOSTS=() MON_ADDR=""
 while (($#)); do
   case "$1" in
     --role) ROLE=${2:-}; shift 2 ;;
@@ -62,6 +69,8 @@ while (($#)); do
     --rt-addr) RT_ADDR=${2:-}; shift 2 ;;
     --learner-addr) LN_ADDR=${2:-}; shift 2 ;;
     --discovery-server) DISCOVERY=${2:-}; shift 2 ;;
+    --monitor-host) MON_HOSTS+=("${2:-}"); shift 2 ;;
+    --monitor-addr) MON_ADDR=${2:-}; shift 2 ;;
     --rt-cpus) RT_CPUS=${2:-}; shift 2 ;;
     --other-cpus) OTHER_CPUS=${2:-}; shift 2 ;;
     --enable) ENABLE=1; shift ;;
@@ -86,6 +95,15 @@ if [[ -n $RT_ADDR || -n $LN_ADDR ]]; then
 fi
 [[ $ROLE != learning || -n $RT_ADDR ]] ||
   fail "--role learning needs --rt-addr and --learner-addr: the learner reaches the real-time host over UDP"
+if ((${#MON_HOSTS[@]})) || [[ -n $MON_ADDR ]]; then
+  [[ $ROLE != learning ]] || fail "--monitor-host: only for the real-time host (roles sim and rt)"
+  [[ -z $LN_ADDR ]] ||
+    fail "--monitor-host with --learner-addr: the learner would get the real-time services' samples twice (not supported)"
+  ((${#MON_HOSTS[@]})) || fail "--monitor-addr needs at least one --monitor-host"
+  for m in "${MON_HOSTS[@]}"; do ipv4 "$m" || fail "--monitor-host: '$m' is not an IPv4 address"; done
+  MON_ADDR=${MON_ADDR:-$RT_ADDR}
+  ipv4 "$MON_ADDR" || fail "--monitor-addr: '$MON_ADDR' is not an IPv4 address (the real-time host's on the monitoring network)"
+fi
 DISCOVERY_ADDR="" DISCOVERY_PORT=""
 if [[ -n $DISCOVERY ]]; then
   DISCOVERY_ADDR=${DISCOVERY%:*} DISCOVERY_PORT=${DISCOVERY##*:}
@@ -158,6 +176,11 @@ can_io=$CONF/config/can_io.yaml
 sed -i 's/^\(    rearm: \)after_good_commands$/\1explicit_at_start/' "$can_io"
 grep -q '^    rearm: explicit_at_start$' "$can_io" ||
   { echo "install.sh: could not set can_io.safety.rearm to explicit_at_start in $can_io" >&2; exit 1; }
+# Watched from other hosts: the transport comes from the site file alone (a service's own
+# `dds: {transport: shm}` would contradict it, and the service would exit 2 naming the key).
+if ((${#MON_HOSTS[@]})); then
+  sed -i '/^dds: {transport: shm}$/d' "$CONF"/config/{sim,can_io,gait_phase,trajectory,impedance}.yaml
+fi
 # The learner reads the remote variant on a learning host (the motion file beside it).
 [[ $ROLE == learning ]] && mv "$CONF/config/learner_remote.yaml" "$CONF/config/learner.yaml"
 if [[ -n $RT_ADDR && $ROLE != learning ]]; then
@@ -182,6 +205,9 @@ step "configuration in $CONF (config/, dds/, profiles/), state in $STATE"
     else
       echo "dds: {domain_id: $DOMAIN, transport: udp, udp_interfaces: [\"$LN_ADDR\"], initial_peers: [\"$RT_ADDR\"]}"
     fi
+  elif ((${#MON_HOSTS[@]})); then
+    peers=$(printf '"%s", ' "${MON_HOSTS[@]}")
+    echo "dds: {domain_id: $DOMAIN, transport: both, udp_interfaces: [\"$MON_ADDR\"], initial_peers: [${peers%, }]}"
   else
     echo "dds: {domain_id: $DOMAIN, transport: shm}"
   fi

@@ -54,8 +54,13 @@ void DiscoveryLog::on_participant_discovery(eprosima::fastdds::dds::DomainPartic
   p.guid_prefix = prefix;
   p.alive = info.status == rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT ||
             info.status == rtps::ParticipantDiscoveryInfo::CHANGED_QOS_PARTICIPANT;
+  // Where it is reached, for samples and for discovery: a `transport: both` service announces
+  // shared memory only for samples, so from another host only its discovery address shows.
   std::set<std::string> locators;
   for (const rtps::Locator_t& l : info.info.default_locators.unicast) {
+    locators.insert(locator_text(l));
+  }
+  for (const rtps::Locator_t& l : info.info.metatraffic_locators.unicast) {
     locators.insert(locator_text(l));
   }
   p.locators.assign(locators.begin(), locators.end());

@@ -261,6 +261,18 @@ if(TARGET exo_monitor AND TARGET exo_impedance AND TARGET exo_trajectory AND TAR
     add_dependencies(test_${t}_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
       exo_impedance exo_monitor)
   endforeach()
+  # The same tests with the loop in one network namespace and exo_monitor in another
+  # (acceptance 1 of issue 9), and two checks of the UDP side (root; skips otherwise).
+  exo_gtest(test_monitor_netns_processes SOURCES monitor_process_test.cpp
+    DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 240)
+  target_compile_definitions(test_monitor_netns_processes PRIVATE EXO_MONITOR_FROM_ANOTHER_HOST=1
+    EXO_SIM_BIN="$<TARGET_FILE:exo_sim>" EXO_CAN_IO_BIN="$<TARGET_FILE:exo_can_io>"
+    EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
+    EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
+    EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>"
+    EXO_MONITOR_BIN="$<TARGET_FILE:exo_monitor>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_monitor_netns_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
+    exo_impedance exo_monitor)
 endif()
 
 # exo_record and exo_replay (issue 9): a recording of the loop replayed into another domain.

@@ -2,6 +2,14 @@
 // latency as a person would run them, each checked against what the loop is known to do
 // (which service writes and reads which topic, 1 kHz frames with consecutive seq, the five
 // services' status, a chain latency of a few ms); and the command line's refusals.
+//
+// Built twice. With EXO_MONITOR_FROM_ANOTHER_HOST (test_monitor_netns_processes, suite
+// MonitorFromAnotherHost) the loop runs in one network namespace with `transport: both` (the
+// monitoring network's address, the monitor's host as initial peer) and every exo_monitor
+// command from a second namespace over UDP only (acceptance 1 of issue 9); two checks more
+// there: the loop's own samples stay on shared memory (no UDP on the real-time namespace's
+// loopback), and a JointCommand from the other host never reaches exo_can_io. Needs root
+// (ip netns, veth); skips otherwise.
 
 #include <signal.h>
 #include <unistd.h>
@@ -17,6 +25,14 @@
 
 #include "json_fields.hpp"
 #include "loop_rig.hpp"
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+#include <thread>
+
+#include "netns.hpp"
+#define MONITOR_SUITE MonitorFromAnotherHost
+#else
+#define MONITOR_SUITE MonitorOfTheLoop
+#endif
 
 namespace exo {
 namespace {
@@ -28,14 +44,38 @@ using test::Rig;
 using test::run_command;
 using namespace std::chrono_literals;
 
-class MonitorOfTheLoop : public ::testing::Test {
+class MONITOR_SUITE : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    rig_ = new Rig("monitor");
+    std::string dds_settings = "transport: shm";
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+    if (geteuid() != 0) {
+      skip_ = "needs root (ip netns, veth)";
+      return;
+    }
+    lock_ = new test::OneLoopAtATime();
+    net_ = new test::Netns();
+    if (!net_->ok()) {
+      skip_ = "ip netns refused: " + net_->error();
+      return;
+    }
+    // The loop's processes start from this thread: they are in the real-time namespace.
+    enter_ = new test::EnterNetns(net_->rt);
+    dds_settings = "transport: both, udp_interfaces: [\"" + net_->rt_addr +
+                   "\"], initial_peers: [\"" + net_->ln_addr + "\"]";
+#endif
+    rig_ = new Rig("monitor", "", dds_settings);
     *processes_ = test::start_loop(*rig_, {EXO_SIM_BIN, EXO_CAN_IO_BIN, EXO_GAIT_PHASE_BIN,
                                            EXO_TRAJECTORY_BIN, EXO_IMPEDANCE_BIN});
+    // The observer is shared memory only: it finds `both` services too.
     up_ = test::wait_loop_up(rig_->domain, 60s);
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+    std::ofstream(config()) << "dds: {transport: udp, domain_id: " << rig_->domain
+                            << ", udp_interfaces: [\"" << net_->ln_addr << "\"], initial_peers: [\""
+                            << net_->rt_addr << "\"]}\n";
+#else
     std::ofstream(config()) << "dds: {transport: shm, domain_id: " << rig_->domain << "}\n";
+#endif
   }
   static void TearDownTestSuite() {
     for (Process& p : *processes_) p.kill(SIGTERM);
@@ -43,33 +83,73 @@ class MonitorOfTheLoop : public ::testing::Test {
     processes_->clear();
     delete rig_;
     rig_ = nullptr;
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+    delete enter_;
+    delete net_;
+    delete lock_;
+    enter_ = nullptr;
+    net_ = nullptr;
+    lock_ = nullptr;
+#endif
   }
-  void SetUp() override { ASSERT_TRUE(up_) << "the loop never came up"; }
+  void SetUp() override {
+    if (!skip_.empty()) GTEST_SKIP() << skip_;
+    ASSERT_TRUE(up_) << "the loop never came up";
+  }
 
   static std::string config() { return rig_->dir + "/config/monitor.yaml"; }
-  static test::RunResult monitor(std::vector<std::string> args, std::chrono::seconds timeout) {
+  // exo_monitor with `args`, the test's config and warnings only; from the other namespace in
+  // the MonitorFromAnotherHost build.
+  static std::vector<std::string> monitor_argv(std::vector<std::string> args) {
     std::vector<std::string> argv = {Rig::binary(EXO_MONITOR_BIN)};
     argv.insert(argv.end(), args.begin(), args.end());
     argv.insert(argv.end(), {"--config", config(), "--log-level", "warn"});
-    return run_command(argv, timeout);
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+    argv = net_->in(net_->ln, argv);
+#endif
+    return argv;
+  }
+  static test::RunResult monitor(std::vector<std::string> args, std::chrono::seconds timeout) {
+    return run_command(monitor_argv(std::move(args)), timeout);
+  }
+  // How list shows where a service is reached: shared memory on its host, its UDP address
+  // from the other.
+  static std::string locator_pattern() {
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+    return "udp " + std::regex_replace(net_->rt_addr, std::regex("\\."), "\\.") + ":[0-9]+";
+#else
+    return "shm";
+#endif
   }
 
   static Rig* rig_;
   static std::vector<Process>* processes_;
   static bool up_;
+  static std::string skip_;
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+  static test::OneLoopAtATime* lock_;
+  static test::Netns* net_;
+  static test::EnterNetns* enter_;
+#endif
 };
-Rig* MonitorOfTheLoop::rig_ = nullptr;
-std::vector<Process>* MonitorOfTheLoop::processes_ = new std::vector<Process>();
-bool MonitorOfTheLoop::up_ = false;
+Rig* MONITOR_SUITE::rig_ = nullptr;
+std::vector<Process>* MONITOR_SUITE::processes_ = new std::vector<Process>();
+bool MONITOR_SUITE::up_ = false;
+std::string MONITOR_SUITE::skip_;
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+test::OneLoopAtATime* MONITOR_SUITE::lock_ = nullptr;
+test::Netns* MONITOR_SUITE::net_ = nullptr;
+test::EnterNetns* MONITOR_SUITE::enter_ = nullptr;
+#endif
 
-TEST_F(MonitorOfTheLoop, ListNamesTheServicesAndWhoWritesAndReadsEachTopic) {
+TEST_F(MONITOR_SUITE, ListNamesTheServicesAndWhoWritesAndReadsEachTopic) {
   const test::RunResult r = monitor({"list", "--duration", "3"}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::printf("%s", r.output.c_str());
   for (const char* name :
        {"exo_sim", "exo_can_io", "exo_gait_phase", "exo_trajectory", "exo_impedance"}) {
-    EXPECT_TRUE(
-        std::regex_search(r.output, std::regex(std::string("\n  ") + name + "  [0-9a-f.]+  shm")))
+    EXPECT_TRUE(std::regex_search(
+        r.output, std::regex(std::string("\n  ") + name + "  [0-9a-f.]+  " + locator_pattern())))
         << name << " not among the participants";
   }
   // The chain, by topic: writer first, then readers.
@@ -102,7 +182,7 @@ TEST_F(MonitorOfTheLoop, ListNamesTheServicesAndWhoWritesAndReadsEachTopic) {
       << j.output;
 }
 
-TEST_F(MonitorOfTheLoop, EchoPrintsSamplesWithConsecutiveSeqAndStopsAtTheCount) {
+TEST_F(MONITOR_SUITE, EchoPrintsSamplesWithConsecutiveSeqAndStopsAtTheCount) {
   const test::RunResult r = monitor({"echo", "SensorFrame", "--json", "--count", "20"}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::string> lines = lines_of(r.output);
@@ -135,15 +215,14 @@ TEST_F(MonitorOfTheLoop, EchoPrintsSamplesWithConsecutiveSeqAndStopsAtTheCount) 
   EXPECT_EQ(separators, 3u) << t.output;
 }
 
-TEST_F(MonitorOfTheLoop, EchoStopsCleanlyOnSigint) {
-  Process p({Rig::binary(EXO_MONITOR_BIN), "echo", "GaitPhase", "--config", config()},
-            rig_->dir + "/monitor_echo.log");
+TEST_F(MONITOR_SUITE, EchoStopsCleanlyOnSigint) {
+  Process p(monitor_argv({"echo", "GaitPhase"}), rig_->dir + "/monitor_echo.log");
   ASSERT_TRUE(p.wait_for_line("phase_rad: [", 20s).has_value()) << "no GaitPhase echoed";
   p.kill(SIGINT);
   EXPECT_EQ(p.wait(10s), 0) << test::read_file(rig_->dir + "/monitor_echo.log");
 }
 
-TEST_F(MonitorOfTheLoop, HzMeasuresTheOneKilohertzFrames) {
+TEST_F(MONITOR_SUITE, HzMeasuresTheOneKilohertzFrames) {
   const test::RunResult r = monitor({"hz", "SensorFrame", "--duration", "4", "--json"}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::string> lines = lines_of(r.output);
@@ -165,7 +244,7 @@ TEST_F(MonitorOfTheLoop, HzMeasuresTheOneKilohertzFrames) {
       << text.output;
 }
 
-TEST_F(MonitorOfTheLoop, StatusTabulatesEveryServiceWithItsLoopRate) {
+TEST_F(MONITOR_SUITE, StatusTabulatesEveryServiceWithItsLoopRate) {
   const test::RunResult r = monitor({"status", "--duration", "3.5", "--json"}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::string> lines = lines_of(r.output);
@@ -205,7 +284,7 @@ TEST_F(MonitorOfTheLoop, StatusTabulatesEveryServiceWithItsLoopRate) {
       << table.output;
 }
 
-TEST_F(MonitorOfTheLoop, LatencyOfTheChainFromTheSyncStamps) {
+TEST_F(MONITOR_SUITE, LatencyOfTheChainFromTheSyncStamps) {
   const test::RunResult r = monitor({"latency", "--duration", "3.5", "--json"}, 30s);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::string> lines = lines_of(r.output);
@@ -230,6 +309,95 @@ TEST_F(MonitorOfTheLoop, LatencyOfTheChainFromTheSyncStamps) {
   }
 }
 
+#ifdef EXO_MONITOR_FROM_ANOTHER_HOST
+// With `transport: both` the loop's samples between its own services go over shared memory
+// only. Fast DDS 2.9 by itself sent each of them over UDP as well (7142 packets/s on the
+// real-time host's loopback, one per sample per same-host reader: docs/monitoring.md); the
+// participant now announces shared memory as its only user-traffic locator. Nothing of ours
+// reads a real-time topic from the other namespace meanwhile, so the loopback carries
+// discovery at most.
+TEST_F(MONITOR_SUITE, TheLoopsOwnSamplesStayOnSharedMemory) {
+  const std::uint64_t before = net_->packets(net_->rt, "lo", "tx_packets");
+  test::Observer obs(rig_->domain);
+  test::Seen seen;
+  test::run_for(obs, seen, 3s);
+  const std::uint64_t after = net_->packets(net_->rt, "lo", "tx_packets");
+  std::printf("real-time namespace loopback: %llu packets in 3 s, %zu JointCommands seen\n",
+              static_cast<unsigned long long>(after - before), seen.commands.size());
+  EXPECT_GT(seen.commands.size(), 1500u) << "the loop is not running";
+  // The loop over UDP would be ~7 packets per millisecond: 21 000 in 3 s.
+  EXPECT_LT(after - before, 300u) << net_->sockets_and_counters();
+}
+
+// Nobody on the monitoring network may command the drives: a participant there discovers
+// exo_can_io's JointCommand reader (its writer matches it), but the reader's only user-traffic
+// locator is shared memory, which no other host can use, so 2000 commands change nothing at
+// exo_can_io. Their seq is 10^6 beyond the loop's: taken, they would move newest_command_seq
+// there; refused as out of order, they would count in future_commands.
+TEST_F(MONITOR_SUITE, AJointCommandFromAnotherHostNeverReachesExoCanIo) {
+  test::Observer watch(rig_->domain);
+  auto io_counters = [&] {
+    test::Seen s;
+    test::run_for(watch, s, 1500ms);
+    std::vector<std::uint64_t> v;
+    if (s.status.count("exo_can_io") == 0) return v;
+    for (const char* c : {"newest_command_seq", "future_commands", "invalid_commands"})
+      v.push_back(test::counter_of(s.status.at("exo_can_io"), c).value_or(~0ull));
+    return v;
+  };
+  const std::vector<std::uint64_t> before = io_counters();
+  ASSERT_EQ(before.size(), 3u) << "no status of exo_can_io";
+  std::int32_t matched = 0;
+  std::uint64_t written = 0;
+  std::string error;
+  std::thread stranger([&] {
+    try {
+      const test::EnterNetns there(net_->ln);
+      dds::DdsConfig c;
+      c.domain_id = rig_->domain;
+      c.participant_name = "stranger";
+      c.transport = dds::Transport::kUdp;
+      c.udp_interfaces = {net_->ln_addr};
+      c.initial_peers = {net_->rt_addr};
+      dds::Participant participant(c);
+      dds::Writer<exo::JointCommandPubSubType> commands(participant, dds::topics::kJointCommand,
+                                                        dds::TopicClass::kRealTime);
+      const std::int64_t until = rt::now_ns() + 10'000'000'000;
+      while (commands.counters().readers_matched.load() == 0 && rt::now_ns() < until)
+        std::this_thread::sleep_for(50ms);
+      matched = commands.counters().readers_matched.load();
+      exo::JointCommand cmd;
+      cmd.mode(exo::MODE_IMPEDANCE);
+      for (std::size_t j = 0; j < 4; ++j) cmd.torque_nm()[j] = 5.0;
+      for (std::uint64_t i = 0; i < 2000; ++i) {
+        cmd.seq(before[0] + 1'000'000 + i);
+        cmd.source_stamp_ns(rt::now_ns());
+        written += commands.write(cmd) ? 1 : 0;
+        std::this_thread::sleep_for(1ms);
+      }
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  });
+  stranger.join();
+  ASSERT_TRUE(error.empty()) << error;
+  const std::vector<std::uint64_t> after = io_counters();
+  ASSERT_EQ(after.size(), 3u);
+  std::printf(
+      "stranger on the other namespace: matched %d reader(s), wrote %llu JointCommands; "
+      "exo_can_io newest_command_seq %llu -> %llu, future %llu -> %llu, invalid %llu -> %llu\n",
+      matched, static_cast<unsigned long long>(written), static_cast<unsigned long long>(before[0]),
+      static_cast<unsigned long long>(after[0]), static_cast<unsigned long long>(before[1]),
+      static_cast<unsigned long long>(after[1]), static_cast<unsigned long long>(before[2]),
+      static_cast<unsigned long long>(after[2]));
+  EXPECT_GE(matched, 1) << "the stranger never discovered exo_can_io's reader: the check below "
+                           "would pass for the wrong reason";
+  EXPECT_EQ(written, 2000u);
+  EXPECT_LT(after[0], before[0] + 1'000'000) << "a JointCommand from another host was taken";
+  EXPECT_EQ(after[1], before[1]) << "a JointCommand from another host reached exo_can_io";
+  EXPECT_EQ(after[2], before[2]);
+}
+#else
 // deploy/dds/statistics.xml turns Fast DDS's statistics writers on: list shows them, written by
 // the service that has the profile (and, above, not without it).
 TEST(MonitorStatistics, TheStatisticsProfileAddsFastDdsStatisticsWritersThatListShows) {
@@ -291,6 +459,8 @@ TEST(MonitorCommandLine, BadCommandsTopicsAndNumbersExitWith2WithOneLineNamingTh
                            "--count", "--window"})
     EXPECT_NE(help.output.find(word), std::string::npos) << word << " not in --help";
 }
+
+#endif  // EXO_MONITOR_FROM_ANOTHER_HOST
 
 }  // namespace
 }  // namespace exo
