@@ -150,6 +150,21 @@ bool keep_user_traffic_local(const DdsConfig& c, fdds::DomainParticipantQos& qos
   return false;
 }
 
+// Loads a Fast DDS XML profile file into the factory unless this process already did: Fast DDS
+// 2.9 refuses a file whose profiles it holds ("Could not extract any profile"), so a second
+// participant from the same file (a test with two secured observers) failed to start. Set-up
+// only (a mutex, a set).
+void load_profile_file_once(fdds::DomainParticipantFactory& factory, const std::string& file) {
+  static std::mutex mutex;
+  static std::set<std::string> loaded;
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (loaded.count(file) != 0) return;
+  if (factory.load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("cannot load Fast DDS XML profiles from " + file);
+  }
+  loaded.insert(file);
+}
+
 // Blocks until the interfaces a participant for other hosts needs are running (see
 // network_wait.hpp for why); throws when they are not after config.network_wait_s.
 void wait_for_network(const DdsConfig& config) {
@@ -229,10 +244,7 @@ Participant::Participant(const DdsConfig& config, fdds::DomainParticipantListene
   // built-in one and the file's default profile ignored (found in session 9). A profile_file
   // from the config is loaded on top of it.
   (void)factory->load_profiles();
-  if (!config.profile_file.empty() &&
-      factory->load_XML_profiles_file(config.profile_file) != ReturnCode_t::RETCODE_OK) {
-    throw std::runtime_error("cannot load Fast DDS XML profiles from " + config.profile_file);
-  }
+  if (!config.profile_file.empty()) load_profile_file_once(*factory, config.profile_file);
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
   if (!config.profile_name.empty() && factory->get_participant_qos_from_profile(
                                           config.profile_name, qos) != ReturnCode_t::RETCODE_OK) {

@@ -2,6 +2,7 @@
 # Makes the DDS Security material of an exo site with openssl (docs/security.md):
 #
 #   deploy/security/make_security.sh --out DIR [--domain N] [--days N]
+#                                    [--realtime-protection NONE|SIGN]
 #                                    [--expired NAME] [--foreign NAME]
 #
 #   DIR/ca.key, ca.pem                 the site's certificate authority (EC P-256), which signs
@@ -10,14 +11,18 @@
 #   DIR/governance.xml, .p7s           the domain's rules, signed: no unauthenticated
 #                                      participant, join access control, discovery and
 #                                      liveliness encrypted; the learner's topics (Policy,
-#                                      IntentModel, CycleRecord) encrypted, the real-time
-#                                      topics signed (message authentication, no encryption)
+#                                      IntentModel, CycleRecord) encrypted; every topic
+#                                      with read and write access control
 #   DIR/permissions_<service>.xml,.p7s what each executable may publish and subscribe, signed
 #   DIR/profile_<service>.xml          a Fast DDS profile (is_default_profile) with the
 #                                      security properties: FASTRTPS_DEFAULT_PROFILES_FILE=it
 #
 #   --domain N      the domain the permissions grant [every domain, 0-232]
 #   --days N        validity of the identities and the permissions [3650]
+#   --realtime-protection NONE|SIGN   the metadata protection of the other topics (the
+#                   real-time ones and ServiceStatus) [NONE]. SIGN authenticates every
+#                   submessage; on this 2-core machine it made the loop's JointCommand latency
+#                   100-190 times longer (docs/security.md "The cost on the real-time path")
 #   --expired NAME  an extra identity NAME whose certificate expired yesterday (for tests)
 #   --foreign NAME  an extra identity NAME signed by another CA (for tests)
 #
@@ -36,12 +41,13 @@
 set -euo pipefail
 
 fail() { echo "make_security.sh: $*" >&2; exit 2; }
-OUT="" DOMAIN="" DAYS=3650 EXPIRED="" FOREIGN=""
+OUT="" DOMAIN="" DAYS=3650 EXPIRED="" FOREIGN="" RT_PROTECTION=NONE
 while (($#)); do
   case "$1" in
     --out) OUT=${2:-}; shift 2 ;;
     --domain) DOMAIN=${2:-}; shift 2 ;;
     --days) DAYS=${2:-}; shift 2 ;;
+    --realtime-protection) RT_PROTECTION=${2:-}; shift 2 ;;
     --expired) EXPIRED=${2:-}; shift 2 ;;
     --foreign) FOREIGN=${2:-}; shift 2 ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
@@ -51,6 +57,8 @@ done
 [[ -n $OUT ]] || fail "--out DIR is required"
 [[ -z $DOMAIN || ($DOMAIN =~ ^[0-9]+$ && $DOMAIN -le 232) ]] || fail "--domain: '$DOMAIN' is not in [0, 232]"
 [[ $DAYS =~ ^[0-9]+$ && $DAYS -ge 1 ]] || fail "--days: '$DAYS' is not a whole number of days >= 1"
+[[ $RT_PROTECTION == NONE || $RT_PROTECTION == SIGN ]] ||
+  fail "--realtime-protection: '$RT_PROTECTION' is not NONE or SIGN"
 for n in "$EXPIRED" "$FOREIGN"; do
   [[ -z $n || $n =~ ^[a-z_][a-z0-9_]*$ ]] || fail "identity name '$n' is not [a-z_][a-z0-9_]*"
 done
@@ -165,7 +173,7 @@ EOF
   echo '      <rtps_protection_kind>NONE</rtps_protection_kind>'
   echo '      <topic_access_rules>'
   for t in Policy IntentModel CycleRecord; do topic_rule "${T}$t" ENCRYPT ENCRYPT; done
-  topic_rule "*" SIGN NONE
+  topic_rule "*" "$RT_PROTECTION" NONE
   echo '      </topic_access_rules>'
   echo '    </domain_rule>'
   echo '  </domain_access_rules>'

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -119,20 +120,37 @@ bool openssl_found() {
   return run_command({"/usr/bin/env", "openssl", "version"}, 10s).exit_code == 0;
 }
 
-// deploy/security/make_security.sh into `dir`, with an expired and a foreign identity.
-test::RunResult make_credentials(const std::string& dir) {
-  return run_command(
-      {"/bin/bash", std::string(EXO_SOURCE_DIR) + "/deploy/security/make_security.sh", "--out", dir,
-       "--expired", "exo_expired", "--foreign", "exo_stranger"},
-      120s);
+// deploy/security/make_security.sh into one directory, with an expired and a foreign identity,
+// once per test process: Fast DDS keeps a profile it has loaded under its name, so a second
+// set of files with the same profile names could not be loaded by this process. Removed at
+// exit unless a test failed. EXO_SECURITY_REALTIME_PROTECTION=SIGN: the real-time topics
+// signed, for the cost of it (docs/security.md); NONE, make_security.sh's default, otherwise.
+struct Credentials {
+  std::string dir = "/tmp/exo_security_test_" + std::to_string(getpid()) + "_pki";
+  test::RunResult made;
+  bool keep = false;
+  Credentials() {
+    const char* protection = std::getenv("EXO_SECURITY_REALTIME_PROTECTION");
+    made =
+        run_command({"/bin/bash", std::string(EXO_SOURCE_DIR) + "/deploy/security/make_security.sh",
+                     "--out", dir, "--expired", "exo_expired", "--foreign", "exo_stranger",
+                     "--realtime-protection", protection != nullptr ? protection : "NONE"},
+                    120s);
+  }
+  ~Credentials() {
+    if (!keep) (void)run_command({"/bin/rm", "-rf", dir}, 10s);
+  }
+};
+Credentials& credentials() {
+  static Credentials c;
+  return c;
 }
 
 // exo_sim and exo_can_io with their credentials; the rest from strangers and the refused.
 TEST(Security, StrangersNeitherReadNorCommandAndBadCertificatesAreRefused) {
   if (!openssl_found()) GTEST_SKIP() << "no openssl to make the credentials with";
-  const std::string dir = "/tmp/exo_security_test_" + std::to_string(getpid()) + "_pki2";
-  const test::RunResult made = make_credentials(dir);
-  ASSERT_EQ(made.exit_code, 0) << made.output;
+  const std::string dir = credentials().dir;
+  ASSERT_EQ(credentials().made.exit_code, 0) << credentials().made.output;
   Rig rig("security_io");
   std::vector<Process> loop = start_loop(rig, dir, true, 2);
   {
@@ -238,17 +256,20 @@ TEST(Security, StrangersNeitherReadNorCommandAndBadCertificatesAreRefused) {
 
   for (auto it = loop.rbegin(); it != loop.rend(); ++it) it->kill(SIGTERM);
   for (Process& p : loop) EXPECT_EQ(p.wait(10s), 0);
-  if (!HasFailure()) (void)run_command({"/bin/rm", "-rf", dir}, 10s);
+  if (HasFailure()) credentials().keep = true;
 }
 
-// Disabled: the secured loop came up in one of two runs here (session 9); in the other
-// exo_impedance lost its SensorFrames every 1-2 s ("SensorFrame stopped") for 90 s. Run by
-// hand: ./tests/test_security_processes --gtest_also_run_disabled_tests
-TEST(Security, DISABLED_TheWholeLoopRunsSecuredAndItsLatencyCostIsPrinted) {
+// The five services with their credentials run the loop, and the cost of security on the
+// real-time path is printed: the JointCommand latency (SYNC stamp to an observer) without and
+// with it. In session 9 the secured loop came up in one of two runs; the real-time topics were
+// then signed (metadata protection SIGN), and with that the loop's commands reached an
+// observer 100-190 times later than without security (p50 135-142 ms) when it came up at all.
+// They now have access control and no per-message protection (docs/security.md "The cost on
+// the real-time path"); EXO_SECURITY_REALTIME_PROTECTION=SIGN measures the signed variant.
+TEST(Security, TheWholeLoopRunsSecuredAndItsLatencyCostIsPrinted) {
   if (!openssl_found()) GTEST_SKIP() << "no openssl to make the credentials with";
-  const std::string dir = "/tmp/exo_security_test_" + std::to_string(getpid()) + "_pki";
-  const test::RunResult made = make_credentials(dir);
-  ASSERT_EQ(made.exit_code, 0) << made.output;
+  const std::string dir = credentials().dir;
+  ASSERT_EQ(credentials().made.exit_code, 0) << credentials().made.output;
 
   // Without security first, for the cost: the same loop, the same observer.
   Latency plain;
@@ -279,10 +300,13 @@ TEST(Security, DISABLED_TheWholeLoopRunsSecuredAndItsLatencyCostIsPrinted) {
       "x%.2f)\n",
       plain.samples, secured.samples, plain.p50_us, plain.p99_us, secured.p50_us, secured.p99_us,
       secured.p50_us / plain.p50_us, secured.p99_us / plain.p99_us);
+  // Running, not just up: at 1 kHz, 5000 commands in the window; half of them is a loop that
+  // keeps commanding (a stalled or overloaded one, as with SIGN, falls behind or stops).
+  EXPECT_GE(secured.samples, 2500u) << "the secured loop stopped commanding";
 
   for (auto it = loop.rbegin(); it != loop.rend(); ++it) it->kill(SIGTERM);
   for (Process& p : loop) EXPECT_EQ(p.wait(10s), 0);
-  if (!HasFailure()) (void)run_command({"/bin/rm", "-rf", dir}, 10s);
+  if (HasFailure()) credentials().keep = true;
 }
 
 }  // namespace
