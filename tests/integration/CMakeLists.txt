@@ -308,7 +308,7 @@ endif()
 # participant without the JointCommand permission cannot write it, expired and foreign
 # certificates refused. Skips without openssl.
 if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND TARGET exo_sim
-   AND TARGET exo_can_io AND TARGET exo_monitor)
+   AND TARGET exo_can_io AND TARGET exo_monitor AND TARGET exo_learner)
   exo_gtest(test_security_processes SOURCES security_process_test.cpp
     DEPS exo_test_process exo_dds exo_rt exo_types LABELS integration TIMEOUT 400)
   target_compile_definitions(test_security_processes PRIVATE
@@ -316,7 +316,7 @@ if(TARGET exo_impedance AND TARGET exo_trajectory AND TARGET exo_gait_phase AND 
     EXO_GAIT_PHASE_BIN="$<TARGET_FILE:exo_gait_phase>"
     EXO_TRAJECTORY_BIN="$<TARGET_FILE:exo_trajectory>"
     EXO_IMPEDANCE_BIN="$<TARGET_FILE:exo_impedance>" EXO_MONITOR_BIN="$<TARGET_FILE:exo_monitor>"
-    EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    EXO_LEARNER_BIN="$<TARGET_FILE:exo_learner>" EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(test_security_processes exo_sim exo_can_io exo_gait_phase exo_trajectory
-    exo_impedance exo_monitor)
+    exo_impedance exo_monitor exo_learner)
 endif()

@@ -2,7 +2,8 @@
 // identity per executable and signed governance and permissions; every service of the loop runs
 // with its own credentials (a Fast DDS profile per service, docs/security.md). Checked:
 //  - with security on the system runs (commands in impedance mode reach an authorised observer),
-//    and the JointCommand latency with and without security is printed (the cost);
+//    and the JointCommand latency with and without security is printed (the cost); a secured
+//    exo_learner and exo_trajectory exchange CycleRecords and Policies (encrypted topics);
 //  - a participant without credentials receives nothing, and its JointCommands never reach
 //    exo_can_io (its newest command seq and its refused-command counters stay as they were);
 //  - a participant with valid credentials but no permission for JointCommand cannot create a
@@ -60,6 +61,20 @@ dds::DdsConfig config_for(int domain, const std::string& dir, const std::string&
   return c;
 }
 
+// The rig's config/<service>.yaml with exo_<service>'s credentials in its `dds:` section.
+void with_credentials(Rig& rig, const std::string& dir, const std::string& service) {
+  const std::string file = rig.dir + "/config/" + service + ".yaml";
+  std::string text = read_file(file);
+  const std::string who = "exo_" + service;
+  const std::string from = "dds: {";
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << file;
+  if (at == std::string::npos) return;
+  text.insert(at + from.size(),
+              "profile_file: " + profile(dir, who) + ", profile_name: exo_secure_" + who + ", ");
+  std::ofstream(file) << text;
+}
+
 // The loop's services, each with its own credentials when `secure`.
 std::vector<Process> start_loop(Rig& rig, const std::string& dir, bool secure,
                                 std::size_t count = 5) {
@@ -67,19 +82,7 @@ std::vector<Process> start_loop(Rig& rig, const std::string& dir, bool secure,
                         EXO_IMPEDANCE_BIN};
   std::vector<Process> loop;
   for (std::size_t i = 0; i < count; ++i) {
-    if (secure) {
-      const std::string file = rig.dir + "/config/" + kLoop[i] + ".yaml";
-      std::string text = read_file(file);
-      const std::string who = std::string("exo_") + kLoop[i];
-      const std::string from = "dds: {";
-      const auto at = text.find(from);
-      EXPECT_NE(at, std::string::npos) << file;
-      if (at != std::string::npos) {
-        text.insert(at + from.size(), "profile_file: " + profile(dir, who) +
-                                          ", profile_name: exo_secure_" + who + ", ");
-        std::ofstream(file) << text;
-      }
-    }
+    if (secure) with_credentials(rig, dir, kLoop[i]);
     loop.push_back(rig.start(bins[i], kLoop[i]));
   }
   return loop;
@@ -303,6 +306,35 @@ TEST(Security, TheWholeLoopRunsSecuredAndItsLatencyCostIsPrinted) {
   // Running, not just up: at 1 kHz, 5000 commands in the window; half of them is a loop that
   // keeps commanding (a stalled or overloaded one, as with SIGN, falls behind or stops).
   EXPECT_GE(secured.samples, 2500u) << "the secured loop stopped commanding";
+
+  // The learner's link, encrypted (governance: Policy, IntentModel, CycleRecord): exo_learner
+  // with its credentials decrypts exo_trajectory's CycleRecords, and exo_trajectory the
+  // learner's Policies.
+  with_credentials(rig, dir, "learner");
+  Process learner = rig.start(EXO_LEARNER_BIN, "learner");
+  {
+    Observer obs(rig.domain, profile(dir, "exo_monitor"), "exo_secure_exo_monitor");
+    Seen s;
+    auto counter = [&](const char* service, const char* name) {
+      const auto it = s.status.find(service);
+      return it == s.status.end() ? 0 : test::counter_of(it->second, name).value_or(0);
+    };
+    const auto until = std::chrono::steady_clock::now() + 60s;
+    while ((counter("exo_learner", "records") < 4 ||
+            counter("exo_trajectory", "policies_received") < 1) &&
+           std::chrono::steady_clock::now() < until) {
+      test::run_for(obs, s, 500ms);
+    }
+    std::printf(
+        "secured learner link: exo_learner took %llu CycleRecords, exo_trajectory %llu "
+        "Policies\n",
+        static_cast<unsigned long long>(counter("exo_learner", "records")),
+        static_cast<unsigned long long>(counter("exo_trajectory", "policies_received")));
+    EXPECT_GE(counter("exo_learner", "records"), 4u) << rig.log("learner");
+    EXPECT_GE(counter("exo_trajectory", "policies_received"), 1u) << rig.log("trajectory");
+  }
+  learner.kill(SIGTERM);
+  EXPECT_EQ(learner.wait(15s), 0) << rig.log("learner");
 
   for (auto it = loop.rbegin(); it != loop.rend(); ++it) it->kill(SIGTERM);
   for (Process& p : loop) EXPECT_EQ(p.wait(10s), 0);
