@@ -136,10 +136,13 @@ class RtReader final : private ReaderSink<typename PubSub::type> {
 
   /// `wakeup` is signalled after every queued sample (the service's event loop waits on it).
   RtReader(Participant& participant, const std::string& topic, TopicClass cls, Wakeup* wakeup)
-      : reader_(participant, topic, cls, wakeup) {
-    reader_.set_sink(this);
-  }
-  ~RtReader() override { reader_.set_sink(nullptr); }
+      : reader_(participant, topic, cls, wakeup, this) {}
+  // reader_ is the last member, so it goes first: deleting its DataReader waits for a listener
+  // callback in progress (Fast DDS holds the reader's lock through it), while the queue that
+  // callback fills still exists. With the reader first among the members, a SensorFrame
+  // arriving during exo_impedance's shutdown was queued into a destroyed queue (SIGSEGV in
+  // on_data_available, caught with a core dump under scripts/under_noise.sh).
+  ~RtReader() override = default;
 
   /// Real-time safe: the oldest queued sample, false when none.
   bool take(Sample& out) noexcept {
@@ -179,13 +182,13 @@ class RtReader final : private ReaderSink<typename PubSub::type> {
     if (!queue_.push(incoming_)) queue_drops_.fetch_add(1, std::memory_order_relaxed);
   }
 
-  Reader<PubSub> reader_;
   rt::SpscQueue<Item, kRtQueueDepth> queue_;
   std::mutex producer_mutex_;
   Item incoming_;  // listener threads only, under producer_mutex_
   Item popped_;    // real-time thread only
   TakeInfo last_info_;
   std::atomic<std::uint64_t> queue_drops_{0};
+  Reader<PubSub> reader_;  // last: its listener uses the members above (see the destructor)
 };
 
 }  // namespace exo::dds

@@ -1,7 +1,5 @@
 #include "offline_training.hpp"
 
-#include <fastdds/rtps/common/SerializedPayload.h>
-
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -15,6 +13,7 @@
 #include "exo_types/policyPubSubTypes.h"
 #include "intent_data.hpp"
 #include "learning/path_integral.hpp"
+#include "payload.hpp"
 #include "record_input.hpp"
 #include "recording.hpp"
 #include "rollout_planner.hpp"
@@ -28,13 +27,7 @@ namespace {
 template <typename PubSub>
 bool decode(std::vector<std::uint8_t>& bytes, typename PubSub::type& out) {
   PubSub type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload;
-  payload.data = bytes.data();  // borrowed: released below before the payload dies
-  payload.length = static_cast<std::uint32_t>(bytes.size());
-  payload.max_size = payload.length;
-  const bool ok = type.deserialize(&payload, &out);
-  payload.data = nullptr;
-  return ok;
+  return record::decode_payload(type, bytes, out);
 }
 
 // Index of `topic` in the file, checking its recorded type; -1 when absent.
@@ -183,20 +176,20 @@ OfflineResult train_from_recording(const LearnerServiceConfig& config,
     ls.rollouts = ss.size();
     if (learner == nullptr || ss.empty() || !state.legs[leg]) continue;
     Eigen::VectorXd costs(static_cast<Eigen::Index>(ss.size()));
-    std::vector<double> sorted;
+    std::vector<double> cost_list;
     for (std::size_t k = 0; k < ss.size(); ++k) {
       costs[static_cast<Eigen::Index>(k)] = ss[k].cost;
-      sorted.push_back(ss[k].cost);
+      cost_list.push_back(ss[k].cost);
     }
     ls.best_cost = costs.minCoeff();
     ls.worst_cost = costs.maxCoeff();
-    ls.median_cost = median_of(sorted);
+    ls.median_cost = median_of(cost_list);
     learning::LearnerState& sg = state.legs[leg]->shape_gain;
-    const std::size_t best =
-        static_cast<std::size_t>(std::min_element(sorted.begin(), sorted.end()) - sorted.begin());
+    Eigen::Index best = 0;
+    (void)costs.minCoeff(&best);
     if (ls.best_cost < sg.best_cost) {
       sg.best_cost = ls.best_cost;
-      sg.best_theta = ss[best].theta;
+      sg.best_theta = ss[static_cast<std::size_t>(best)].theta;
     } else if (start && sg.best_cost < ls.best_cost) {
       // The checkpoint's learner has run a cheaper rollout than any of the recording (same
       // cost, this configuration): it learned past the recorded session, whose average would

@@ -18,6 +18,7 @@
 
 #include "command_line.hpp"
 #include "dds/endpoints.hpp"
+#include "payload.hpp"
 #include "recording.hpp"
 #include "rt/clock.hpp"
 #include "service/runner.hpp"
@@ -77,15 +78,11 @@ class TopicRecorder final : public AnyRecorder, private dds::ReaderSink<typename
  private:
   void on_sample(const Sample& sample, const dds::TakeInfo& info) noexcept override {
     try {
-      Sample copy = sample;  // serialize() takes a non-const pointer
-      eprosima::fastrtps::rtps::SerializedPayload_t payload(
-          type_.getSerializedSizeProvider(&copy)());
-      if (!type_.serialize(&copy, &payload)) return;
       Record r;
+      if (!record::encode_payload(type_, sample, r.payload)) return;
       r.topic = index_;
       r.received_ns = info.received_ns;
       r.source_timestamp_ns = info.source_timestamp_ns;
-      r.payload.assign(payload.data, payload.data + payload.length);
       inbox_.push(std::move(r));
     } catch (const std::bad_alloc&) {
       return;

@@ -14,6 +14,7 @@
 
 #include "command_line.hpp"
 #include "dds/endpoints.hpp"
+#include "payload.hpp"
 #include "recording.hpp"
 #include "rt/clock.hpp"
 #include "service/runner.hpp"
@@ -36,13 +37,7 @@ class TopicPublisher final : public AnyPublisher {
   TopicPublisher(dds::Participant& p, const monitor::TopicInfo& topic)
       : writer_(p, topic.name, topic.cls) {}
   bool publish(Record& r) override {
-    eprosima::fastrtps::rtps::SerializedPayload_t payload;
-    payload.data = r.payload.data();  // borrowed: released below before the payload dies
-    payload.length = static_cast<std::uint32_t>(r.payload.size());
-    payload.max_size = payload.length;
-    const bool decoded = type_.deserialize(&payload, &sample_);
-    payload.data = nullptr;
-    return decoded && writer_.write(sample_);
+    return record::decode_payload(type_, r.payload, sample_) && writer_.write(sample_);
   }
 
  private:

@@ -677,8 +677,7 @@ void TrajectoryService::report() {
 }
 
 void TrajectoryService::shutdown() noexcept {
-  if (policy_reader_) policy_reader_->set_sink(nullptr);
-  policy_reader_.reset();
+  policy_reader_.reset();    // before inbox_, its sink: waits for a callback in progress
   record_publisher_.stop();  // writes what is still queued
   records_.reset();
   desired_writer_.reset();

@@ -4,7 +4,6 @@
 
 #include "offline_training.hpp"
 
-#include <fastdds/rtps/common/SerializedPayload.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -20,6 +19,7 @@
 #include "exo_types/policyPubSubTypes.h"
 #include "fake_trajectory.hpp"
 #include "learner_checkpoint.hpp"
+#include "payload.hpp"
 #include "recording.hpp"
 #include "samples.hpp"
 
@@ -49,11 +49,9 @@ LearnerServiceConfig make_config() { return testing::config_from_yaml(kYaml); }
 template <typename PubSub>
 record::Record to_record(std::uint32_t topic, typename PubSub::type sample) {
   PubSub type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&sample)());
-  EXPECT_TRUE(type.serialize(&sample, &payload));
   record::Record r;
   r.topic = topic;
-  r.payload.assign(payload.data, payload.data + payload.length);
+  EXPECT_TRUE(record::encode_payload(type, sample, r.payload));
   return r;
 }
 
