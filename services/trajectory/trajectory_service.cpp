@@ -453,10 +453,9 @@ service::LoopSpec TrajectoryService::loop_spec() const {
   return spec;
 }
 
-std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
-  static_assert(kSeqRestartGap <= kRing, "a restart must be told apart within the rings");
-  // Inputs with non-finite values never enter the rings: the match by seq then falls back to
-  // the newest good one (counted as unmatched).
+// Inputs with non-finite values never enter the rings: the match by seq then falls back to
+// the newest good one (counted as unmatched). Real-time path.
+void TrajectoryService::take_frames(std::int64_t now_ns) noexcept {
   while (frame_reader_->take(frame_in_)) {
     if (!finite_frame(frame_in_)) {
       counters_.rejected_frames->fetch_add(1, std::memory_order_relaxed);
@@ -473,6 +472,11 @@ std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
     }
     have_frame_ = true;
   }
+}
+
+std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
+  static_assert(kSeqRestartGap <= kRing, "a restart must be told apart within the rings");
+  take_frames(now_ns);
   while (intent_reader_->take(intent_in_)) {
     if (!finite_intent(intent_in_)) {
       counters_.rejected_intents->fetch_add(1, std::memory_order_relaxed);
@@ -503,6 +507,10 @@ std::int64_t TrajectoryService::update(std::int64_t now_ns) noexcept {
     // Every GaitPhase derives from a SensorFrame this process reads too: one far ahead of the
     // newest frame is not from exo_gait_phase, and taking it would make every later (good)
     // sample look stale to the generator.
+    // Frames that arrived since they were taken above come first: a stall of this thread
+    // between the two takes (16 ms and more on a loaded CI machine) made a good phase look
+    // ahead (a CI run counted 2 where the test sent 1).
+    if (have_frame_ && phase_in_.seq() > newest_frame_seq_ + kRing) take_frames(now_ns);
     if (have_frame_ && phase_in_.seq() > newest_frame_seq_ + kRing) {
       counters_.phases_ahead->fetch_add(1, std::memory_order_relaxed);
       phase_reader_->note_invalid();

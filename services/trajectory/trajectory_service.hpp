@@ -160,6 +160,7 @@ class TrajectoryService final : public service::Service {
  private:
   static constexpr std::size_t kRing = 16;  // frames and intents kept for matching by seq
 
+  void take_frames(std::int64_t now_ns) noexcept;
   void process(const exo::GaitPhase& phase, std::int64_t now_ns) noexcept;
   void persist_mean();
 
